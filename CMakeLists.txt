@@ -1,0 +1,95 @@
+cmake_minimum_required(VERSION 3.25)
+project(raillomer VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default: everything timed is built Release; Debug is opt-in.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_program(RAILLOMER_CCACHE ccache)
+if(RAILLOMER_CCACHE)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${RAILLOMER_CCACHE})
+endif()
+
+option(RAILLOMER_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(RAILLOMER_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(RAILLOMER_BUILD_EXAMPLES "Build the examples and the raillomer command line" ON)
+option(RAILLOMER_WITH_PCL "Find PCL (needed by the LiDAR front end)" ON)
+option(RAILLOMER_WITH_OPENCV "Find OpenCV (needed by the vision front end and simulator camera)" ON)
+set(RAILLOMER_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder of real recordings read by the data tests (skipped when absent)")
+
+# Warnings: -Wall -Wextra, kept clean. Third-party headers are SYSTEM includes.
+add_library(raillomer_warnings INTERFACE)
+target_compile_options(raillomer_warnings INTERFACE -Wall -Wextra -Wpedantic)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
+if(NOT "SuiteSparse" IN_LIST CERES_COMPILED_COMPONENTS)
+  message(FATAL_ERROR "Ceres was built without SuiteSparse; SPARSE_NORMAL_CHOLESKY needs it")
+endif()
+find_package(yaml-cpp REQUIRED)
+
+# Optional heavy dependencies, wired in for the modules that will need them.
+if(RAILLOMER_WITH_PCL)
+  find_package(PCL 1.13 QUIET COMPONENTS common kdtree io)
+  if(PCL_FOUND)
+    add_library(raillomer_pcl INTERFACE)
+    target_include_directories(raillomer_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
+    target_link_libraries(raillomer_pcl INTERFACE ${PCL_LIBRARIES})
+    add_library(raillomer::pcl ALIAS raillomer_pcl)
+  endif()
+  message(STATUS "RailLoMer: PCL found: ${PCL_FOUND}")
+endif()
+if(RAILLOMER_WITH_OPENCV)
+  find_package(OpenCV 4.6 QUIET COMPONENTS core imgproc imgcodecs)
+  if(OpenCV_FOUND)
+    add_library(raillomer_opencv INTERFACE)
+    target_include_directories(raillomer_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
+    target_link_libraries(raillomer_opencv INTERFACE ${OpenCV_LIBS})
+    add_library(raillomer::opencv ALIAS raillomer_opencv)
+  endif()
+  message(STATUS "RailLoMer: OpenCV found: ${OpenCV_FOUND}")
+endif()
+
+include(GNUInstallDirs)
+include(cmake/RaillomerHelpers.cmake)
+
+add_subdirectory(graph)
+add_subdirectory(factors)
+add_subdirectory(io)
+add_subdirectory(sim)
+
+if(RAILLOMER_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+if(RAILLOMER_BUILD_TESTS)
+  enable_testing()
+  find_package(Catch2 2 REQUIRED)
+  include(Catch)
+  add_subdirectory(tests)
+endif()
+
+if(RAILLOMER_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(benchmarks)
+endif()
+
+# Installable package: find_package(raillomer) then link raillomer::graph, ...
+include(CMakePackageConfigHelpers)
+install(EXPORT raillomerTargets NAMESPACE raillomer:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/raillomer)
+configure_package_config_file(cmake/raillomerConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/raillomerConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/raillomer)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/raillomerConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/raillomerConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/raillomerConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/raillomer)
