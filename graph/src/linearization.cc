@@ -27,17 +27,19 @@ LinearSystem linearize(const std::vector<FactorPtr>& factors, const Values& valu
   sys.H.setZero(ordering.total, ordering.total);
   sys.g.setZero(ordering.total);
   std::vector<const double*> params;
-  std::vector<RowMat> J;
+  std::vector<double> jbuf;   // block i's row-major Jacobian at jbuf[nr * col[i]]
   std::vector<double*> jptr;
-  std::vector<int> pos;
+  std::vector<int> pos, col;
   Eigen::VectorXd r;
+  Eigen::MatrixXd Jfull, JtJ;
   for (const auto& f : factors) {
     const int nb = f->numBlocks();
     const int nr = f->residualDim();
     params.resize(nb);
-    J.resize(nb);
     jptr.resize(nb);
     pos.resize(nb);
+    col.resize(nb + 1);
+    col[0] = 0;
     for (int i = 0; i < nb; ++i) {
       auto it = ordering.index.find(f->key(i));
       if (it == ordering.index.end())
@@ -45,29 +47,38 @@ LinearSystem linearize(const std::vector<FactorPtr>& factors, const Values& valu
                                     ", which is not in the ordering");
       pos[i] = it->second;
       params[i] = values.data(f->key(i));
-      J[i].resize(nr, f->tangentDim(i));
-      jptr[i] = J[i].data();
+      col[i + 1] = col[i] + f->tangentDim(i);
     }
+    if (jbuf.size() < static_cast<size_t>(nr * col[nb])) jbuf.resize(nr * col[nb]);
+    for (int i = 0; i < nb; ++i) jptr[i] = jbuf.data() + nr * col[i];
     r.resize(nr);
     if (!f->evaluateWhitened(params.data(), r.data(), jptr.data()))
       throw std::runtime_error("linearize: " + f->name() + " failed to evaluate");
     if (f->robust()) {
       const RobustKernel::Correction c = f->robust()->correction(r.data(), nr);
-      for (int i = 0; i < nb; ++i) c.applyJacobian(r.data(), nr, J[i].data(), static_cast<int>(J[i].cols()));
+      for (int i = 0; i < nb; ++i) c.applyJacobian(r.data(), nr, jptr[i], f->tangentDim(i));
       c.applyResidual(r.data(), nr);
       sys.cost += 0.5 * c.rho;
     } else {
       sys.cost += 0.5 * r.squaredNorm();
     }
+    // One symmetric product for the whole factor, then scattered block by block.
+    Jfull.resize(nr, col[nb]);
+    for (int i = 0; i < nb; ++i)
+      Jfull.middleCols(col[i], col[i + 1] - col[i]) = Eigen::Map<const RowMat>(jptr[i], nr, col[i + 1] - col[i]);
+    JtJ.setZero(col[nb], col[nb]);
+    JtJ.selfadjointView<Eigen::Lower>().rankUpdate(Jfull.transpose());
+    JtJ.triangularView<Eigen::StrictlyUpper>() = JtJ.transpose();  // complete the diagonal blocks
+    const Eigen::VectorXd Jtr = Jfull.transpose() * r;
     for (int a = 0; a < nb; ++a) {
       const int oa = ordering.offsets[pos[a]];
       const int da = ordering.dims[pos[a]];
-      sys.g.segment(oa, da).noalias() += J[a].transpose() * r;
-      for (int b = a; b < nb; ++b) {
+      sys.g.segment(oa, da) += Jtr.segment(col[a], da);
+      for (int b = 0; b <= a; ++b) {
         const int ob = ordering.offsets[pos[b]];
         const int db = ordering.dims[pos[b]];
-        sys.H.block(oa, ob, da, db).noalias() += J[a].transpose() * J[b];
-        if (b != a) sys.H.block(ob, oa, db, da) = sys.H.block(oa, ob, da, db).transpose();
+        sys.H.block(oa, ob, da, db) += JtJ.block(col[a], col[b], da, db);  // lower triangle of JtJ
+        if (b != a) sys.H.block(ob, oa, db, da) += JtJ.block(col[a], col[b], da, db).transpose();
       }
     }
   }

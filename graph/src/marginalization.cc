@@ -104,18 +104,49 @@ MarginalizationResult marginalize(const std::vector<FactorPtr>& factors, const V
   double eig_min = std::numeric_limits<double>::infinity();
   double eig_max = 0.0;
 
-  // 3. Eliminate each D block, touching only the keys it is connected to.
+  // 3. Eliminate each D block, touching only the keys it is connected to. One-dimensional blocks
+  //    (inverse depths) take a scalar path without temporaries.
+  Eigen::MatrixXd HpdDinv;
   for (Key d : D) {
     const int id = ord.index.at(d);
     const int od = ord.offsets[id];
     const int nd = ord.dims[id];
-    const Eigen::MatrixXd Dinv = pseudoInverse(H.block(od, od, nd, nd), options.rank_threshold, &rank, &eig_min, &eig_max);
     std::vector<int> nb;
     for (Key o : neighbours[d]) nb.push_back(ord.index.at(o));
+    if (nd == 1) {
+      const double hdd = H(od, od);
+      if (!(hdd > 0.0) || !std::isfinite(hdd)) continue;  // unconstrained (or broken): contributes nothing
+      ++rank;
+      eig_min = std::min(eig_min, hdd);
+      eig_max = std::max(eig_max, hdd);
+      const double inv = 1.0 / hdd;
+      const double gd = g[od];
+      // Column-major H: walk columns outside, rows inside (contiguous).
+      for (int q : nb) {
+        const int oq = ord.offsets[q];
+        const int nq = ord.dims[q];
+        for (int b = 0; b < nq; ++b) {
+          const double coeff = inv * H(od, oq + b);
+          if (coeff == 0.0) continue;
+          for (int p : nb) {
+            const int op = ord.offsets[p];
+            const int np = ord.dims[p];
+            H.col(oq + b).segment(op, np) -= coeff * H.col(od).segment(op, np);
+          }
+        }
+      }
+      for (int p : nb) {
+        const int op = ord.offsets[p];
+        const int np = ord.dims[p];
+        g.segment(op, np) -= (inv * gd) * H.col(od).segment(op, np);
+      }
+      continue;
+    }
+    const Eigen::MatrixXd Dinv = pseudoInverse(H.block(od, od, nd, nd), options.rank_threshold, &rank, &eig_min, &eig_max);
     for (int p : nb) {
       const int op = ord.offsets[p];
       const int np = ord.dims[p];
-      const Eigen::MatrixXd HpdDinv = H.block(op, od, np, nd) * Dinv;
+      HpdDinv.noalias() = H.block(op, od, np, nd) * Dinv;
       g.segment(op, np).noalias() -= HpdDinv * g.segment(od, nd);
       for (int q : nb) {
         const int oq = ord.offsets[q];

@@ -43,6 +43,12 @@ std::shared_ptr<const NoiseModel> NoiseModel::sqrtInformation(const Eigen::Matri
 std::shared_ptr<const NoiseModel> NoiseModel::covariance(const Eigen::MatrixXd& Sigma) {
   if (Sigma.rows() == 0 || Sigma.rows() != Sigma.cols())
     throw std::invalid_argument("covariance noise: matrix must be square and non-empty");
+  // LLT reads only the lower triangle, so an asymmetric matrix would be silently taken as its
+  // lower half mirrored. Covariances computed in floating point (A A^T, inverses) are symmetric
+  // to ~1e-15 relative; 1e-9 of the largest entry accepts those and rejects typing mistakes.
+  constexpr double kSymmetryRelTol = 1e-9;
+  if ((Sigma - Sigma.transpose()).cwiseAbs().maxCoeff() > kSymmetryRelTol * Sigma.cwiseAbs().maxCoeff())
+    throw std::invalid_argument("covariance noise: matrix is not symmetric");
   Eigen::LLT<Eigen::MatrixXd> llt(Sigma);
   if (llt.info() != Eigen::Success)
     throw std::invalid_argument("covariance noise: matrix is not symmetric positive definite");

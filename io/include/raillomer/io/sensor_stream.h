@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "raillomer/io/calibration.h"
+#include "raillomer/io/errors.h"
 #include "raillomer/io/messages.h"
 
 namespace raillomer::io {
