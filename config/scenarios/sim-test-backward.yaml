@@ -1,0 +1,38 @@
+# Keys, units and ranges: see sim-test-straight.yaml (every key is required).
+# sim-test-backward: 30 s backward run (the body x axis points against the motion, as in HQ-Long):
+# start from rest, accelerate to 40 km/h into a right-hand curve, cruise.
+name: sim-test-backward
+seed: 13
+origin: {lat_deg: 30.52, lon_deg: 114.31, height_m: 25.0}
+rig: ../rigs/sim-hq-longitudinal.yaml
+conditions: {time_of_day: day, season: summer}
+line:
+  start: {east_m: 0.0, north_m: 0.0, up_m: 0.0, heading_deg: 180.0}
+  gauge_m: 1.435
+  rail_head_distance_m: 1.5
+  horizontal:
+    - straight: {length_m: 60}
+    - curve: {radius_m: 500, direction: right, length_m: 150, cant_mm: 100, transition_in_m: 60, transition_out_m: 60}
+    - straight: {length_m: 300}
+  vertical:
+    start_grade_permille: 5.0
+    changes: []
+  stations: []
+  tunnels: []
+  bridges: []
+  irregularity: {vertical_rms_mm: 1.5, lateral_rms_mm: 1.5, cross_level_rms_mm: 1.0, wavelength_min_m: 5,
+                 wavelength_max_m: 50, components: 4}
+  rail_joints: {enabled: true, spacing_m: 25, dip_mm: 1.0, width_m: 0.3}   # jointed rail
+suspension: {bounce_mm: 4, sway_mm: 3, roll_mrad: 1.5, pitch_mrad: 0.8, wavelength_m: 18, bogie_spacing_m: 9}
+run:
+  direction: backward
+  start_m: 10
+  start_speed_kmh: 0
+  phases:
+    - dwell: {duration_s: 2}
+    - change_speed: {to_kmh: 40, rate_mps2: 0.8}
+    - cruise: {duration_s: 6.0}
+streams:                          # clock offset (stamp minus true time) and dropouts per stream
+  imu: {clock_offset_s: 0.0, dropout: {intervals_s: [], rate_per_s: 0.0, mean_length_s: 0.0}}
+  odometer: {clock_offset_s: 0.0, dropout: {intervals_s: [], rate_per_s: 0.0, mean_length_s: 0.0}}
+  gnss: {clock_offset_s: 0.0, dropout: {intervals_s: [], rate_per_s: 0.0, mean_length_s: 0.0}}
