@@ -1,5 +1,6 @@
 #include "raillomer/graph/ceres_adapter.h"
 
+#include <algorithm>
 #include <vector>
 
 #include <Eigen/Core>
@@ -33,44 +34,95 @@ FactorCostFunction::FactorCostFunction(std::shared_ptr<const Factor> factor) : f
   set_num_residuals(factor_->residualDim());
   for (int i = 0; i < factor_->numBlocks(); ++i) {
     mutable_parameter_block_sizes()->push_back(factor_->ambientDim(i));
-    max_tangent_ = std::max(max_tangent_, factor_->tangentDim(i));
+    all_euclidean_ = all_euclidean_ && factor_->manifold(i).isEuclidean();
   }
 }
+
+namespace {
+
+// J_ambient = J_tangent * MinusJacobian for one block. The pose manifold's MinusJacobian is
+// block-diagonal [I 0; 0 Mq] (6x7) and the rotation's is Mq (3x4), so they get fixed-size
+// products that skip the zero blocks; any other manifold takes the generic dynamic product.
+bool ambientFromTangent(const Manifold& m, const double* x, const double* J_t, int nr, double* minus_scratch,
+                        double* J_a) {
+  const int nt = m.TangentSize();
+  const int na = m.AmbientSize();
+  if (!m.MinusJacobian(x, minus_scratch)) return false;
+  if (dynamic_cast<const PoseManifold*>(&m) != nullptr) {
+    using JtMap = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>>;
+    using JaMap = Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor>>;
+    const JtMap T(J_t, nr, 6);
+    JaMap A(J_a, nr, 7);
+    const Eigen::Map<const Eigen::Matrix<double, 6, 7, Eigen::RowMajor>> M(minus_scratch);
+    A.leftCols<3>().noalias() = T.leftCols<3>() * M.topLeftCorner<3, 3>();
+    A.rightCols<4>().noalias() = T.rightCols<3>() * M.bottomRightCorner<3, 4>();
+    return true;
+  }
+  if (dynamic_cast<const RotationManifold*>(&m) != nullptr) {
+    using JtMap = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>;
+    using JaMap = Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>>;
+    JaMap(J_a, nr, 4).noalias() = JtMap(J_t, nr, 3) * Eigen::Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>>(minus_scratch);
+    return true;
+  }
+  Eigen::Map<RowMat>(J_a, nr, na).noalias() =
+      Eigen::Map<const RowMat>(J_t, nr, nt) * Eigen::Map<const RowMat>(minus_scratch, nt, na);
+  return true;
+}
+
+// Stack scratch for the common case (every factor of the paper fits), thread_local heap
+// scratch beyond it.
+constexpr int kStackBlocks = 8;
+constexpr int kStackTangent = 15 * 6 * kStackBlocks;  // residual rows x tangent, all blocks
+constexpr int kStackMinus = 6 * 7;                    // the largest non-Euclidean manifold here
+
+}  // namespace
 
 bool FactorCostFunction::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   const Factor& f = *factor_;
   const int nr = f.residualDim();
   const int nb = f.numBlocks();
-  if (!jacobians) return f.evaluateWhitened(parameters, residuals, nullptr);
+  if (!jacobians || all_euclidean_) return f.evaluateWhitened(parameters, residuals, jacobians);
 
-  // Tangent Jacobians go to scratch (one contiguous slab per block); Euclidean blocks write
-  // straight into Ceres' buffer since there ambient == tangent and MinusJacobian == I.
-  Scratch& s = t_scratch;
   int total = 0;
-  for (int i = 0; i < nb; ++i)
-    if (jacobians[i] && !f.manifold(i).isEuclidean()) total += nr * f.tangentDim(i);
-  if (static_cast<int>(s.tangent.size()) < total) s.tangent.resize(total);
-  s.ptrs.assign(nb, nullptr);
+  int max_minus = 0;
+  for (int i = 0; i < nb; ++i) {
+    if (!jacobians[i] || f.manifold(i).isEuclidean()) continue;
+    total += nr * f.tangentDim(i);
+    max_minus = std::max(max_minus, f.tangentDim(i) * f.ambientDim(i));
+  }
+  double stack_tangent[kStackTangent];
+  double stack_minus[kStackMinus];
+  double* stack_ptrs[kStackBlocks];
+  double* tangent = stack_tangent;
+  double* minus = stack_minus;
+  double** ptrs = stack_ptrs;
+  if (nb > kStackBlocks || total > kStackTangent || max_minus > kStackMinus) {
+    Scratch& s = t_scratch;
+    if (static_cast<int>(s.tangent.size()) < total) s.tangent.resize(total);
+    if (static_cast<int>(s.minus.size()) < max_minus) s.minus.resize(max_minus);
+    s.ptrs.resize(nb);
+    tangent = s.tangent.data();
+    minus = s.minus.data();
+    ptrs = s.ptrs.data();
+  }
+  // Tangent Jacobians go to scratch; Euclidean blocks write straight into Ceres' buffer since
+  // there ambient == tangent and MinusJacobian == I.
   int offset = 0;
   for (int i = 0; i < nb; ++i) {
-    if (!jacobians[i]) continue;
-    if (f.manifold(i).isEuclidean()) {
-      s.ptrs[i] = jacobians[i];
+    if (!jacobians[i]) {
+      ptrs[i] = nullptr;
+    } else if (f.manifold(i).isEuclidean()) {
+      ptrs[i] = jacobians[i];
     } else {
-      s.ptrs[i] = s.tangent.data() + offset;
+      ptrs[i] = tangent + offset;
       offset += nr * f.tangentDim(i);
     }
   }
-  if (!f.evaluateWhitened(parameters, residuals, s.ptrs.data())) return false;
+  if (!f.evaluateWhitened(parameters, residuals, ptrs)) return false;
 
   for (int i = 0; i < nb; ++i) {
     if (!jacobians[i] || f.manifold(i).isEuclidean()) continue;
-    const int nt = f.tangentDim(i);
-    const int na = f.ambientDim(i);
-    if (static_cast<int>(s.minus.size()) < nt * na) s.minus.resize(nt * na);
-    if (!f.manifold(i).MinusJacobian(parameters[i], s.minus.data())) return false;
-    Eigen::Map<RowMat>(jacobians[i], nr, na).noalias() =
-        Eigen::Map<const RowMat>(s.ptrs[i], nr, nt) * Eigen::Map<const RowMat>(s.minus.data(), nt, na);
+    if (!ambientFromTangent(f.manifold(i), parameters[i], ptrs[i], nr, minus, jacobians[i])) return false;
   }
   return true;
 }

@@ -426,16 +426,23 @@ std::map<std::string, Eigen::VectorXd> readParams(const Reader& r, const std::op
 
 FamilyConfig readFamily(const Reader& r, const Located& at, const FactorFamily& family) {
   const bool takes_params = !family.params.empty();
+  const bool own_noise = family.noise_from_measurement;
   Mapping m(r, at,
-            std::string("a mapping with keys enabled, noise, robust") + (takes_params ? ", params" : "") +
-                " (settings of factor family " + family.name + ")");
-  m.allowOnly({"enabled", "noise", "robust", "params"});
+            std::string("a mapping with keys enabled") + (own_noise ? "" : ", noise") + ", robust" +
+                (takes_params ? ", params" : "") + " (settings of factor family " + family.name +
+                (own_noise ? ", whose noise model comes from its measurement" : "") + ")");
+  if (own_noise) {
+    m.allowOnly({"enabled", "robust", "params"}, " (" + family.name + " takes its noise model from its measurement)");
+  } else {
+    m.allowOnly({"enabled", "noise", "robust", "params"});
+  }
   FamilyConfig fc;
   fc.name = family.name;
   fc.source = r.source();
   fc.line = at.key_line;
   fc.enabled = readBool(r, m.required("enabled", "true or false"));
-  fc.noise = readNoise(r, m.required("noise", std::string("a noise mapping with type ") + kNoiseTypes), family);
+  if (!own_noise)
+    fc.noise = readNoise(r, m.required("noise", std::string("a noise mapping with type ") + kNoiseTypes), family);
   fc.robust = readRobust(r, m.required("robust", std::string("a robust-kernel mapping with type ") + kRobustTypes));
   fc.params = readParams(r, m.optional("params"), family, at);
   return fc;
@@ -535,7 +542,7 @@ std::string EstimatorConfig::summary() const {
      << " iterations, max " << solver.max_time_s << " s, " << solver.threads << " thread(s)\n";
   for (const auto& kv : families) {
     const FamilyConfig& f = kv.second;
-    os << "  " << f.name << ": " << (f.enabled ? "enabled" : "disabled") << ", noise " << f.noise->describe()
+    os << "  " << f.name << ": " << (f.enabled ? "enabled" : "disabled") << ", noise " << (f.noise ? f.noise->describe() : std::string("from the measurement"))
        << ", robust " << (f.robust ? f.robust->describe() : std::string("none"));
     for (const auto& p : f.params) {
       os << ", " << p.first << " [";

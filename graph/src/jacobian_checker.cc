@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <sstream>
 
@@ -79,10 +80,13 @@ JacobianCheckReport checkJacobians(const Factor& factor, const std::vector<const
       for (int c = 0; c < nt; ++c) {
         const double a = analytic[i](r, c);
         const double n = numeric(r, c);
-        const double abs_err = std::abs(a - n);
-        const double mag = std::max(std::abs(a), std::abs(n));
-        const double rel_err = mag > 0.0 ? abs_err / mag : 0.0;
-        if (!std::isfinite(a) || abs_err > options.abs_tol + options.rel_tol * mag) e.ok = false;
+        // A NaN/Inf on either side is an error of infinite size: NaN compares false with any
+        // tolerance, so without this a non-finite numeric column would pass as "OK".
+        const bool finite = std::isfinite(a) && std::isfinite(n);
+        const double abs_err = finite ? std::abs(a - n) : std::numeric_limits<double>::infinity();
+        const double mag = finite ? std::max(std::abs(a), std::abs(n)) : 0.0;
+        const double rel_err = !finite ? std::numeric_limits<double>::infinity() : mag > 0.0 ? abs_err / mag : 0.0;
+        if (!finite || abs_err > options.abs_tol + options.rel_tol * mag) e.ok = false;
         if (abs_err > e.max_abs_error || e.worst_row < 0) {
           e.max_abs_error = abs_err;
           e.worst_row = r;

@@ -1,6 +1,5 @@
 // Sliding window and Schur-complement marginalization: exactness on linear-Gaussian problems,
 // consistency on a nonlinear pose chain, rank reports, landmark bookkeeping, FEJ.
-#include <catch2/catch.hpp>
 
 #include <map>
 #include <random>
@@ -13,6 +12,7 @@
 #include "raillomer/graph/marginalization.h"
 #include "raillomer/graph/sliding_window.h"
 #include "raillomer/graph/so3.h"
+#include "raillomer_catch.h"  // last: see tests/support/raillomer_catch.h
 
 using namespace raillomer;
 

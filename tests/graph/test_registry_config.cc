@@ -1,13 +1,13 @@
 // Factor registry and YAML estimator configuration (graph core, item 6): a valid file loads with
 // exactly the values written, and every kind of mistake stops with a ConfigError that names the
 // file, the line, the full key path and what was expected.
-#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <map>
 #include <string>
 
 #include <unistd.h>
@@ -16,6 +16,7 @@
 #include "raillomer/graph/errors.h"
 #include "raillomer/graph/estimator_config.h"
 #include "raillomer/graph/registry.h"
+#include "raillomer_catch.h"  // last: see tests/support/raillomer_catch.h
 
 namespace {
 
@@ -289,7 +290,7 @@ TEST_CASE("YAML syntax errors become ConfigError with file and line", "[graph][c
 TEST_CASE("unknown factor family names the family and the registered ones", "[graph][config]") {
   const std::string text = edited(kValid, "  between_pose:\n", "  between_poses:\n");
   requireConfigError(text, lineContaining(text, "between_poses:"), "factors.between_poses",
-                     "a registered factor family (between_pose, gnss_position, test_scalar)", "'between_poses'");
+                     "a registered factor family (between_pose, depth_prior, gnss_position", "'between_poses'");
 }
 
 TEST_CASE("unknown keys are errors at every level", "[graph][config]") {
@@ -590,11 +591,22 @@ TEST_CASE("accessors refuse what was not configured instead of defaulting", "[gr
 TEST_CASE("registry rejects duplicate and malformed families", "[graph][config]") {
   FactorRegistry reg;
   raillomer::factors::registerAll(reg);
-  CHECK(reg.names() == std::vector<std::string>{"between_pose", "gnss_position"});
-  CHECK(reg.get("gnss_position").residual_dim == 3);
-  CHECK(reg.get("between_pose").residual_dim == 6);
-  CHECK(reg.find("lidar_edge") == nullptr);
-  CHECK_THROWS_AS(reg.get("lidar_edge"), std::out_of_range);
+  // Every residual of the paper, by name, with its residual dimension.
+  const std::map<std::string, int> expected = {
+      {"between_pose", 6},    {"depth_prior", 1},        {"gnss_position", 3},
+      {"gnss_preintegrated", 3}, {"imu_odom_preintegration", 19}, {"imu_preintegration", 15},
+      {"lidar_edge", 2},      {"lidar_plane", 1},        {"rail_plane", 3},
+      {"vanishing_point", 2}, {"visual_line", 2},        {"visual_point", 2}};
+  std::vector<std::string> names;
+  for (const auto& kv : expected) {
+    names.push_back(kv.first);
+    CHECK(reg.get(kv.first).residual_dim == kv.second);
+  }
+  CHECK(reg.names() == names);
+  CHECK(reg.get("imu_odom_preintegration").noise_from_measurement);
+  CHECK_FALSE(reg.get("gnss_position").noise_from_measurement);
+  CHECK(reg.find("no_such_family") == nullptr);
+  CHECK_THROWS_AS(reg.get("no_such_family"), std::out_of_range);
 
   try {
     raillomer::factors::registerAll(reg);
@@ -603,7 +615,7 @@ TEST_CASE("registry rejects duplicate and malformed families", "[graph][config]"
     CHECK(contains(e.what(), "already registered"));
     CHECK(contains(e.what(), "'gnss_position'"));
   }
-  CHECK(reg.size() == 2);  // the failed add changed nothing
+  CHECK(reg.size() == 12);  // the failed add changed nothing
 
   FactorFamily bad;
   bad.name = "no_rows";
@@ -618,5 +630,32 @@ TEST_CASE("registry rejects duplicate and malformed families", "[graph][config]"
   FactorFamily inverted = scalarTestFamily();
   inverted.params[0].min = 2.0;  // min > max
   CHECK_THROWS_AS(reg.add(inverted), std::invalid_argument);
-  CHECK(reg.size() == 2);
+  CHECK(reg.size() == 12);
+}
+
+TEST_CASE("families whose noise comes from the measurement refuse a noise entry", "[graph][config]") {
+  FactorRegistry reg;
+  raillomer::factors::registerAll(reg);
+  const std::string head =
+      "window: {size: 5, first_estimate_jacobians: false}\n"
+      "solver: {linear_solver: DENSE_SCHUR, max_iterations: 5, max_time_s: 0.1, threads: 1}\n"
+      "factors:\n"
+      "  imu_preintegration:\n"
+      "    enabled: true\n";
+  const std::string params =
+      "    robust: {type: none}\n"
+      "    params: {gyro_noise_density: 1.2e-4, accel_noise_density: 5.9e-4,\n"
+      "             gyro_bias_random_walk: 1.0e-6, accel_bias_random_walk: 1.0e-5}\n";
+  const EstimatorConfig ok = EstimatorConfig::fromString(head + params, "imu.yaml", reg);
+  REQUIRE(ok.enabled("imu_preintegration"));
+  CHECK(ok.family("imu_preintegration").noise == nullptr);
+  CHECK(ok.family("imu_preintegration").param("gyro_noise_density") == Approx(1.2e-4));
+  try {
+    EstimatorConfig::fromString(head + "    noise: {type: isotropic, sigma: 1.0}\n" + params, "imu.yaml", reg);
+    FAIL("a noise entry for imu_preintegration was accepted");
+  } catch (const ConfigError& e) {
+    CHECK(contains(e.what(), "imu.yaml:"));
+    CHECK(contains(e.what(), "factors.imu_preintegration"));
+    CHECK(contains(e.what(), "noise"));
+  }
 }

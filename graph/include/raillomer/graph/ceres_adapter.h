@@ -29,7 +29,7 @@ class FactorCostFunction final : public ceres::CostFunction {
 
  private:
   std::shared_ptr<const Factor> factor_;
-  int max_tangent_ = 0;
+  bool all_euclidean_ = true;  // then ambient == tangent and Jacobians pass straight through
 };
 
 // A new ceres::LossFunction for the factor's robust kernel, or nullptr when it has none.

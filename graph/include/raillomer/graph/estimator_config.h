@@ -48,7 +48,8 @@ namespace raillomer {
 struct FamilyConfig {
   std::string name;
   bool enabled = false;
-  NoiseModelPtr noise;    // always set, dimension = the family's residual_dim
+  NoiseModelPtr noise;    // dimension = the family's residual_dim; null for families whose noise
+                          // comes from their measurement (FactorFamily::noise_from_measurement)
   RobustKernelPtr robust; // nullptr for {type: none}
   std::map<std::string, Eigen::VectorXd> params;  // the parameters given (size = ParamSpec::size)
   std::string source;     // file (or source name) and 1-based line of the family's entry,

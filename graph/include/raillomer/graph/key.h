@@ -25,6 +25,7 @@ constexpr Key V(std::uint64_t i) { return symbol('v', i); }  // velocity v_w, 3
 constexpr Key B(std::uint64_t i) { return symbol('b', i); }  // biases [b_a, b_g], 6
 constexpr Key C(std::uint64_t i) { return symbol('c', i); }  // odometer scale c, 1
 constexpr Key L(std::uint64_t j) { return symbol('l', j); }  // landmark
+constexpr Key E(std::uint64_t j) { return symbol('e', j); }  // extrinsic pose T_b_x (LiDAR, camera), 7/6
 }  // namespace keys
 
 }  // namespace raillomer

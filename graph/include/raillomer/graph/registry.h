@@ -30,6 +30,9 @@ struct ParamSpec {
 struct FactorFamily {
   std::string name;       // "gnss_position"; lower case letters, digits and '_'
   int residual_dim = 0;   // rows of the residual, = size of its noise model
+  // True when the factor's noise model comes from its measurement (e.g. the preintegration's
+  // propagated covariance): the config then must NOT give a `noise` entry for it.
+  bool noise_from_measurement = false;
   std::string description;  // the residual and the paper equation it implements
   std::vector<ParamSpec> params;
 

@@ -1,0 +1,130 @@
+// Analytic factors through the Ceres adapter versus the same residual as a ceres::AutoDiff
+// functor (benchmarks/autodiff_references.h), both returning whitened residuals and AMBIENT
+// Jacobians (pose 7 ambient), i.e. exactly what Ceres asks a CostFunction for.
+// tests/factors checks that the two agree to 1e-10, so these time equal work.
+//
+// Run (Release build):
+//   bench_graph_factors --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
+// and compare the medians: target analytic >= 2x faster than AutoDiff.
+#include <memory>
+#include <random>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+#include <ceres/autodiff_cost_function.h>
+
+#include "autodiff_references.h"
+#include "raillomer/factors/between_pose.h"
+#include "raillomer/factors/gnss_position.h"
+#include "raillomer/graph/ceres_adapter.h"
+#include "raillomer/graph/so3.h"
+#include "raillomer/graph/values.h"
+
+namespace {
+
+using namespace raillomer;
+
+// Evaluations cycle over a few linearization points so no single input is special.
+constexpr int kPoints = 16;
+
+Eigen::Isometry3d randomPose(std::mt19937_64& rng, double pos_sigma_m, double rot_sigma_rad) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = pos_sigma_m * Eigen::Vector3d(n(rng), n(rng), n(rng));
+  T.linear() = so3::exp<double>(rot_sigma_rad * Eigen::Vector3d(n(rng), n(rng), n(rng)));
+  return T;
+}
+
+const Eigen::Vector3d kGnssSigmas(0.02, 0.02, 0.05);
+const Eigen::Matrix<double, 6, 1> kBetweenSigmas =
+    (Eigen::Matrix<double, 6, 1>() << 0.05, 0.05, 0.1, 0.01, 0.01, 0.02).finished();
+
+struct GnssCase {
+  std::vector<Eigen::Matrix<double, 7, 1>> x;
+  std::vector<std::unique_ptr<ceres::CostFunction>> analytic, autodiff;
+};
+
+GnssCase makeGnss() {
+  std::mt19937_64 rng(1);
+  GnssCase c;
+  const Eigen::Vector3d lever(0.5, -0.3, 1.8);
+  for (int i = 0; i < kPoints; ++i) {
+    const Eigen::Isometry3d T = randomPose(rng, 100.0, 1.0);
+    const Eigen::Vector3d z = T * lever + randomPose(rng, 0.1, 0.0).translation();
+    c.x.push_back(poseToAmbient(T));
+    c.analytic.emplace_back(new FactorCostFunction(
+        std::make_shared<factors::GnssPositionFactor>(X(i), z, lever, NoiseModel::diagonal(kGnssSigmas))));
+    c.autodiff.emplace_back(new ceres::AutoDiffCostFunction<reference::GnssPositionResidual, 3, 7>(
+        new reference::GnssPositionResidual{z, lever, kGnssSigmas.cwiseInverse()}));
+  }
+  return c;
+}
+
+struct BetweenCase {
+  std::vector<Eigen::Matrix<double, 7, 1>> xi, xj;
+  std::vector<std::unique_ptr<ceres::CostFunction>> analytic, autodiff;
+};
+
+BetweenCase makeBetween() {
+  std::mt19937_64 rng(2);
+  BetweenCase c;
+  for (int i = 0; i < kPoints; ++i) {
+    const Eigen::Isometry3d Ti = randomPose(rng, 100.0, 1.0);
+    const Eigen::Isometry3d Tj = Ti * randomPose(rng, 5.0, 0.3);
+    const Eigen::Isometry3d T_m = Ti.inverse() * Tj * randomPose(rng, 0.05, 0.01);
+    c.xi.push_back(poseToAmbient(Ti));
+    c.xj.push_back(poseToAmbient(Tj));
+    c.analytic.emplace_back(new FactorCostFunction(std::make_shared<factors::BetweenPoseFactor>(
+        X(i), X(i + 1), T_m, NoiseModel::diagonal(kBetweenSigmas))));
+    c.autodiff.emplace_back(new ceres::AutoDiffCostFunction<reference::BetweenPoseResidual, 6, 7, 7>(
+        new reference::BetweenPoseResidual{Eigen::Quaterniond(T_m.rotation()), T_m.translation(),
+                                           kBetweenSigmas.cwiseInverse()}));
+  }
+  return c;
+}
+
+void runGnss(benchmark::State& state, bool use_autodiff) {
+  const GnssCase c = makeGnss();
+  double r[3];
+  double J[3 * 7];
+  double* jac[] = {J};
+  int k = 0;
+  for (auto _ : state) {
+    const double* params[] = {c.x[k].data()};
+    const ceres::CostFunction& f = use_autodiff ? *c.autodiff[k] : *c.analytic[k];
+    benchmark::DoNotOptimize(f.Evaluate(params, r, jac));
+    benchmark::ClobberMemory();
+    k = (k + 1) % kPoints;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+void runBetween(benchmark::State& state, bool use_autodiff) {
+  const BetweenCase c = makeBetween();
+  double r[6];
+  double Ji[6 * 7], Jj[6 * 7];
+  double* jac[] = {Ji, Jj};
+  int k = 0;
+  for (auto _ : state) {
+    const double* params[] = {c.xi[k].data(), c.xj[k].data()};
+    const ceres::CostFunction& f = use_autodiff ? *c.autodiff[k] : *c.analytic[k];
+    benchmark::DoNotOptimize(f.Evaluate(params, r, jac));
+    benchmark::ClobberMemory();
+    k = (k + 1) % kPoints;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
+void BM_GnssPosition_Analytic(benchmark::State& state) { runGnss(state, false); }
+void BM_GnssPosition_AutoDiff(benchmark::State& state) { runGnss(state, true); }
+void BM_BetweenPose_Analytic(benchmark::State& state) { runBetween(state, false); }
+void BM_BetweenPose_AutoDiff(benchmark::State& state) { runBetween(state, true); }
+
+BENCHMARK(BM_GnssPosition_Analytic);
+BENCHMARK(BM_GnssPosition_AutoDiff);
+BENCHMARK(BM_BetweenPose_Analytic);
+BENCHMARK(BM_BetweenPose_AutoDiff);
+
+}  // namespace
+
+BENCHMARK_MAIN();
