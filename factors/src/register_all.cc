@@ -37,11 +37,68 @@ FactorFamily betweenPose() {
   return f;
 }
 
+FactorFamily family(const char* name, int dim, const char* description) {
+  FactorFamily f;
+  f.name = name;
+  f.residual_dim = dim;
+  f.description = description;
+  return f;
+}
+
+FactorFamily preintegration(const char* name, int dim, const char* description, bool odometer) {
+  FactorFamily f = family(name, dim, description);
+  f.noise_from_measurement = true;  // whitened by the propagated covariance of the deltas
+  auto density = [&](const char* param, const char* unit, const char* what) {
+    ParamSpec p;
+    p.name = param;
+    p.min = 0.0;
+    p.max = 10.0;  // far above any IMU or odometer; catches values in the wrong unit
+    p.unit = unit;
+    p.description = what;
+    f.params.push_back(p);
+  };
+  density("gyro_noise_density", "rad/s/sqrt(Hz)", "gyroscope white noise");
+  density("accel_noise_density", "m/s^2/sqrt(Hz)", "accelerometer white noise");
+  density("gyro_bias_random_walk", "rad/s^2/sqrt(Hz)", "gyroscope bias random walk");
+  density("accel_bias_random_walk", "m/s^3/sqrt(Hz)", "accelerometer bias random walk");
+  if (odometer) {
+    density("odom_speed_noise_density", "m/s/sqrt(Hz)", "odometer speed white noise");
+    density("odom_scale_random_walk", "1/sqrt(s)", "odometer scale random walk");
+  }
+  return f;
+}
+
 }  // namespace
 
 void registerAll(FactorRegistry& registry) {
   registry.add(gnssPosition());
   registry.add(betweenPose());
+  registry.add(preintegration("imu_odom_preintegration", 19,
+                              "IMU/odometer preintegration between keyframes i, j (paper eq. 5-9): "
+                              "[d_alpha, d_beta, d_theta, d_ba, d_bg, d_phi, d_c]",
+                              true));
+  registry.add(preintegration("imu_preintegration", 15,
+                              "IMU-only twin of imu_odom_preintegration (w/o ODO): the same rows without "
+                              "d_phi and d_c",
+                              false));
+  registry.add(family("lidar_edge", 2, "LiDAR point-to-line distance, 2-D in the plane orthogonal to the line "
+                                       "(paper eq. 10, 12), m"));
+  registry.add(family("lidar_plane", 1, "LiDAR point-to-plane signed distance (paper eq. 11, 12), m"));
+  registry.add(family("rail_plane", 3, "rail-track plane between scans k and k+1 (paper eq. 13-15), minimal "
+                                       "[2 normal angles (rad), distance (m)]"));
+  registry.add(family("visual_point", 2, "point reprojection with inverse depth anchored in the first observing "
+                                         "keyframe, normalized image plane (paper eq. 4, r_M)"));
+  registry.add(family("depth_prior", 1, "inverse-depth prior from LiDAR depth association (paper Sec. IV-C), 1/m"));
+  registry.add(family("visual_line", 2, "signed distances of both segment endpoints to the projected line "
+                                        "(paper eq. 16, which uses the midpoint only), normalized plane"));
+  registry.add(family("vanishing_point", 2, "vanishing direction n_c x (R_c_w n_w) in 2 tangent coordinates "
+                                            "(paper eq. 17)"));
+  FactorFamily gnss_pre = gnssPosition();
+  gnss_pre.name = "gnss_preintegrated";
+  gnss_pre.description =
+      "GNSS fix between keyframes k and k+1 through the partial preintegration t_k -> t_g, with lever arm "
+      "(paper Sec. IV-D GNSS equation), m in W";
+  registry.add(gnss_pre);
 }
 
 }  // namespace raillomer::factors
