@@ -5,3 +5,4 @@ raillomer_add_test(test_io
 raillomer_add_test(test_eval SOURCES test_eval.cc DEPS raillomer::eval LABELS eval)
 raillomer_add_data_test(test_io_data SOURCES test_real_data.cc test_eval_data.cc
   DEPS raillomer::io raillomer::eval LABELS io)
+raillomer_add_data_test(test_real_logs SOURCES test_real_logs.cc DEPS raillomer::io LABELS io)
