@@ -2,7 +2,10 @@
 // between consecutive poses and GNSS fixes with an antenna lever arm, run through the sliding
 // window with Schur marginalization. Prints the position and rotation error against truth.
 //
-//   sliding_window_gnss [--poses N] [--window K] [--seed S]
+// The estimator settings (window, solver, noise models, robust kernel, lever arm) come from a
+// YAML file checked against the factor registry: config/examples/sliding_window_gnss.yaml.
+//
+//   sliding_window_gnss [--config FILE] [--poses N] [--seed S]
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -12,6 +15,8 @@
 
 #include "raillomer/factors/between_pose.h"
 #include "raillomer/factors/gnss_position.h"
+#include "raillomer/factors/register_all.h"
+#include "raillomer/graph/estimator_config.h"
 #include "raillomer/graph/linear_factor.h"
 #include "raillomer/graph/sliding_window.h"
 #include "raillomer/graph/so3.h"
@@ -19,27 +24,49 @@
 using namespace raillomer;
 
 namespace {
-int intArg(int argc, char** argv, const char* name, int fallback) {
+const char* stringArg(int argc, char** argv, const char* name, const char* fallback) {
   for (int i = 1; i + 1 < argc; ++i)
-    if (std::strcmp(argv[i], name) == 0) return std::atoi(argv[i + 1]);
+    if (std::strcmp(argv[i], name) == 0) return argv[i + 1];
   return fallback;
+}
+int intArg(int argc, char** argv, const char* name, int fallback) {
+  const char* v = stringArg(argc, argv, name, nullptr);
+  return v ? std::atoi(v) : fallback;
 }
 }  // namespace
 
 int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--help") == 0) {
-      std::printf("usage: sliding_window_gnss [--poses N (200)] [--window K (10)] [--seed S (1)]\n");
+      std::printf("usage: sliding_window_gnss [--config FILE] [--poses N (200)] [--seed S (1)]\n"
+                  "  default config: %s/examples/sliding_window_gnss.yaml\n", RAILLOMER_CONFIG_DIR);
       return 0;
     }
   }
+  const std::string default_config = std::string(RAILLOMER_CONFIG_DIR) + "/examples/sliding_window_gnss.yaml";
+  const std::string config_path = stringArg(argc, argv, "--config", default_config.c_str());
   const int poses = intArg(argc, argv, "--poses", 200);
-  const int window_size = intArg(argc, argv, "--window", 10);
   const int seed = intArg(argc, argv, "--seed", 1);
-  if (poses < 2 || window_size < 2) {
-    std::fprintf(stderr, "sliding_window_gnss: --poses and --window must be >= 2\n");
+  if (poses < 2) {
+    std::fprintf(stderr, "sliding_window_gnss: --poses must be >= 2\n");
     return 2;
   }
+  FactorRegistry registry;
+  factors::registerAll(registry);
+  EstimatorConfig config;
+  try {
+    config = loadEstimatorConfig(config_path, registry);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "sliding_window_gnss: %s\n", e.what());
+    return 2;
+  }
+  if (!config.enabled("gnss_position") || !config.enabled("between_pose")) {
+    std::fprintf(stderr, "sliding_window_gnss: %s must enable gnss_position and between_pose\n", config_path.c_str());
+    return 2;
+  }
+  const FamilyConfig& gnss = config.family("gnss_position");
+  const FamilyConfig& between = config.family("between_pose");
+  const int window_size = config.window_size;
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n(0.0, 1.0);
 
@@ -55,17 +82,16 @@ int main(int argc, char** argv) {
     truth[i].translation() = Eigen::Vector3d(radius * std::sin(yaw), radius * (1.0 - std::cos(yaw)), 0.01 * step * i);
   }
 
-  // Sensors: relative poses with 2 cm / 0.05 deg noise, GNSS every 5th pose with 1.5 m / 3 m.
-  const Eigen::Vector3d lever(0.0, 0.5, 2.0);
+  // Simulated sensors: relative poses with 2 cm / 0.05 deg noise, GNSS every 5th pose with
+  // 1.5 m / 3 m; the estimator's models come from the config.
+  const Eigen::Vector3d lever = gnss.paramVector("lever_arm_m");
   const Eigen::VectorXd odo_sigma = (Eigen::VectorXd(6) << 0.02, 0.02, 0.02, 8.7e-4, 8.7e-4, 8.7e-4).finished();
-  const auto odo_noise = NoiseModel::diagonal(odo_sigma);
-  const auto gnss_noise = NoiseModel::diagonal(Eigen::Vector3d(1.5, 1.5, 3.0));
-  const auto gnss_robust = RobustKernel::huber(3.0);
+  const Eigen::Vector3d gnss_sigma(1.5, 1.5, 3.0);
 
   SlidingWindowOptions opts;
   opts.max_keyframes = window_size;
-  opts.solver.linear_solver = LinearSolver::DenseSchur;
-  opts.solver.max_iterations = 10;
+  opts.solver = config.solver;
+  opts.marginalization.first_estimate_jacobians = config.first_estimate_jacobians;
   SlidingWindow window(opts);
 
   double sum_sq = 0.0, max_err = 0.0, max_rot_deg = 0.0;
@@ -101,11 +127,12 @@ int main(int argc, char** argv) {
       noise.translation() = Eigen::Vector3d(odo_sigma[0] * n(rng), odo_sigma[1] * n(rng), odo_sigma[2] * n(rng));
       noise.linear() = so3::exp<double>(Eigen::Vector3d(odo_sigma[3] * n(rng), odo_sigma[4] * n(rng), odo_sigma[5] * n(rng)));
       const Eigen::Isometry3d meas = truth[i - 1].inverse() * truth[i] * noise;
-      window.addFactor(std::make_shared<factors::BetweenPoseFactor>(X(i - 1), X(i), meas, odo_noise));
+      window.addFactor(std::make_shared<factors::BetweenPoseFactor>(X(i - 1), X(i), meas, between.noise, between.robust));
     }
     if (i % 5 == 0) {
-      const Eigen::Vector3d z = truth[i] * lever + Eigen::Vector3d(1.5 * n(rng), 1.5 * n(rng), 3.0 * n(rng));
-      window.addFactor(std::make_shared<factors::GnssPositionFactor>(X(i), z, lever, gnss_noise, gnss_robust));
+      const Eigen::Vector3d z =
+          truth[i] * lever + Eigen::Vector3d(gnss_sigma[0] * n(rng), gnss_sigma[1] * n(rng), gnss_sigma[2] * n(rng));
+      window.addFactor(std::make_shared<factors::GnssPositionFactor>(X(i), z, lever, gnss.noise, gnss.robust));
       ++gnss_used;
     }
     const SolveSummary s = window.optimize();
@@ -122,8 +149,8 @@ int main(int argc, char** argv) {
   }
   for (auto id : window.stateIds()) record(static_cast<int>(id));
 
-  std::printf("sliding_window_gnss: %d poses, %.0f m, window %d, %d GNSS fixes, seed %d\n", poses,
-              step * (poses - 1), window_size, gnss_used, seed);
+  std::printf("sliding_window_gnss: %s\n  %d poses, %.0f m, window %d, %d GNSS fixes, seed %d\n",
+              config_path.c_str(), poses, step * (poses - 1), window_size, gnss_used, seed);
   std::printf("  position error RMSE %.3f m, MAX %.3f m; rotation error MAX %.3f deg (%d poses)\n",
               std::sqrt(sum_sq / evaluated), max_err, max_rot_deg, evaluated);
   std::printf("  last prior: %d rows over %zu blocks\n", window.lastPrior() ? window.lastPrior()->residualDim() : 0,
