@@ -20,3 +20,13 @@ foreach(src ${RAILLOMER_EXAMPLE_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   target_compile_definitions(${name} PRIVATE RAILLOMER_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 endforeach()
+target_link_libraries(euroc_preintegration PRIVATE raillomer::io)
+target_compile_definitions(euroc_preintegration PRIVATE RAILLOMER_SHARED_DATA="${RAILLOMER_SHARED_DATA}")
+
+# Real-log runs of the inertial/GNSS sliding window (pipeline/inertial_gnss.h).
+foreach(name comma2k19_fusion kitti_oxts_fusion)
+  if(TARGET ${name} AND TARGET raillomer_pipeline)
+    target_link_libraries(${name} PRIVATE raillomer::pipeline raillomer::io raillomer::eval)
+    target_compile_definitions(${name} PRIVATE RAILLOMER_SHARED_DATA="${RAILLOMER_SHARED_DATA}")
+  endif()
+endforeach()

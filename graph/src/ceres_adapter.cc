@@ -35,35 +35,46 @@ FactorCostFunction::FactorCostFunction(std::shared_ptr<const Factor> factor) : f
   for (int i = 0; i < factor_->numBlocks(); ++i) {
     mutable_parameter_block_sizes()->push_back(factor_->ambientDim(i));
     all_euclidean_ = all_euclidean_ && factor_->manifold(i).isEuclidean();
+    const Manifold* m = &factor_->manifold(i);
+    block_kind_.push_back(dynamic_cast<const PoseManifold*>(m) ? 1 : dynamic_cast<const RotationManifold*>(m) ? 2 : 0);
   }
 }
 
 namespace {
 
+// The MinusJacobian of a quaternion [qx qy qz qw] (rotation and pose manifolds, manifold.cc):
+// Mq = 2 [qw I - [qv]x , -qv] (3x4).
+Eigen::Matrix<double, 3, 4> quaternionMinusJacobian(const double* q) {
+  Eigen::Matrix<double, 3, 4> M;
+  const double x = q[0], y = q[1], z = q[2], w = q[3];
+  M << 2 * w, 2 * z, -2 * y, -2 * x,  //
+      -2 * z, 2 * w, 2 * x, -2 * y,   //
+      2 * y, -2 * x, 2 * w, -2 * z;
+  return M;
+}
+
 // J_ambient = J_tangent * MinusJacobian for one block. The pose manifold's MinusJacobian is
-// block-diagonal [I 0; 0 Mq] (6x7) and the rotation's is Mq (3x4), so they get fixed-size
-// products that skip the zero blocks; any other manifold takes the generic dynamic product.
-bool ambientFromTangent(const Manifold& m, const double* x, const double* J_t, int nr, double* minus_scratch,
-                        double* J_a) {
+// [I 0; 0 Mq] (6x7) and the rotation's is Mq (3x4): fixed-size products that skip the identity
+// and zero blocks (tests/graph/test_ceres_adapter.cc checks them against the manifolds' own
+// MinusJacobian). Any other manifold takes the generic dynamic product.
+bool ambientFromTangent(const Manifold& m, int kind, const double* x, const double* J_t, int nr,
+                        double* minus_scratch, double* J_a) {
+  if (kind == 1) {  // pose
+    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>> T(J_t, nr, 6);
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor>> A(J_a, nr, 7);
+    A.leftCols<3>() = T.leftCols<3>();
+    A.rightCols<4>().noalias() = T.rightCols<3>() * quaternionMinusJacobian(x + 3);
+    return true;
+  }
+  if (kind == 2) {  // rotation
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>>(J_a, nr, 4).noalias() =
+        Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(J_t, nr, 3) *
+        quaternionMinusJacobian(x);
+    return true;
+  }
   const int nt = m.TangentSize();
   const int na = m.AmbientSize();
   if (!m.MinusJacobian(x, minus_scratch)) return false;
-  if (dynamic_cast<const PoseManifold*>(&m) != nullptr) {
-    using JtMap = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor>>;
-    using JaMap = Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor>>;
-    const JtMap T(J_t, nr, 6);
-    JaMap A(J_a, nr, 7);
-    const Eigen::Map<const Eigen::Matrix<double, 6, 7, Eigen::RowMajor>> M(minus_scratch);
-    A.leftCols<3>().noalias() = T.leftCols<3>() * M.topLeftCorner<3, 3>();
-    A.rightCols<4>().noalias() = T.rightCols<3>() * M.bottomRightCorner<3, 4>();
-    return true;
-  }
-  if (dynamic_cast<const RotationManifold*>(&m) != nullptr) {
-    using JtMap = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>;
-    using JaMap = Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>>;
-    JaMap(J_a, nr, 4).noalias() = JtMap(J_t, nr, 3) * Eigen::Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>>(minus_scratch);
-    return true;
-  }
   Eigen::Map<RowMat>(J_a, nr, na).noalias() =
       Eigen::Map<const RowMat>(J_t, nr, nt) * Eigen::Map<const RowMat>(minus_scratch, nt, na);
   return true;
@@ -122,7 +133,7 @@ bool FactorCostFunction::Evaluate(double const* const* parameters, double* resid
 
   for (int i = 0; i < nb; ++i) {
     if (!jacobians[i] || f.manifold(i).isEuclidean()) continue;
-    if (!ambientFromTangent(f.manifold(i), parameters[i], ptrs[i], nr, minus, jacobians[i])) return false;
+    if (!ambientFromTangent(f.manifold(i), block_kind_[i], parameters[i], ptrs[i], nr, minus, jacobians[i])) return false;
   }
   return true;
 }

@@ -14,9 +14,15 @@
 #include "raillomer/graph/key.h"
 #include "raillomer/graph/so3.h"
 #include "raillomer/graph/values.h"
+#include "lidar_test_util.h"
 #include "raillomer_catch.h"  // last: see tests/support/raillomer_catch.h
 
 namespace {
+
+using raillomer::test::pointInL;
+using raillomer::test::randomPose;
+using raillomer::test::randomVec;
+using raillomer::test::rigExtrinsic;
 
 using raillomer::FactorCostFunction;
 using raillomer::NoiseModel;
@@ -24,27 +30,7 @@ using raillomer::Values;
 using raillomer::factors::RailPlaneFactor;
 using raillomer::keys::X;
 
-const raillomer::Key kExtrinsic = raillomer::symbol('e', 0);
-
-Eigen::Isometry3d randomPose(std::mt19937_64& rng, double rot_sigma_rad, double trans_sigma_m) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = raillomer::so3::exp<double>(rot_sigma_rad * Eigen::Vector3d(n(rng), n(rng), n(rng)));
-  T.translation() = trans_sigma_m * Eigen::Vector3d(n(rng), n(rng), n(rng));
-  return T;
-}
-
-Eigen::Vector3d randomVec(std::mt19937_64& rng, double sigma) {
-  std::normal_distribution<double> n(0.0, sigma);
-  return Eigen::Vector3d(n(rng), n(rng), n(rng));
-}
-
-Eigen::Isometry3d rigExtrinsic() {
-  Eigen::Isometry3d T_b_l = Eigen::Isometry3d::Identity();
-  T_b_l.linear() = raillomer::so3::exp<double>(Eigen::Vector3d(0.02, -0.05, 0.1));
-  T_b_l.translation() = Eigen::Vector3d(1.5, 0.0, 0.8);
-  return T_b_l;
-}
+const raillomer::Key kExtrinsic = raillomer::E(0);
 
 // The vehicle advances ~2 m along x between scans with a small attitude change (a train).
 Eigen::Isometry3d nextPose(std::mt19937_64& rng, const Eigen::Isometry3d& T_w_b0) {

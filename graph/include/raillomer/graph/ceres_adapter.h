@@ -13,6 +13,7 @@
 // are whitened by the factor's noise model here; the robust kernel is handed to Ceres as a
 // LossFunction (see lossFunctionFor).
 #include <memory>
+#include <vector>
 
 #include <ceres/cost_function.h>
 #include <ceres/loss_function.h>
@@ -29,6 +30,7 @@ class FactorCostFunction final : public ceres::CostFunction {
 
  private:
   std::shared_ptr<const Factor> factor_;
+  std::vector<int> block_kind_;  // 1 pose, 2 rotation, 0 other: picks a fixed-size ambient product
   bool all_euclidean_ = true;  // then ambient == tangent and Jacobians pass straight through
 };
 
