@@ -12,17 +12,18 @@
 #include "raillomer/graph/jacobian_checker.h"
 #include "raillomer/graph/so3.h"
 #include "raillomer/graph/values.h"
+#include "vision_test_util.h"
 #include "raillomer_catch.h"  // last: see tests/support/raillomer_catch.h
 
 // Catch through the wrapper that keeps glog's CHECK from replacing Catch's (tests/support).
 
 namespace {
 
+using raillomer::test::uniform;
+
 using raillomer::L;
 using raillomer::X;
 using raillomer::factors::DepthPriorFactor;
-
-double uniform(std::mt19937_64& rng, double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); }
 
 }  // namespace
 

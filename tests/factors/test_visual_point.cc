@@ -11,43 +11,22 @@
 #include "raillomer/graph/jacobian_checker.h"
 #include "raillomer/graph/so3.h"
 #include "raillomer/graph/values.h"
+#include "vision_test_util.h"
 #include "raillomer_catch.h"  // last: see tests/support/raillomer_catch.h
 
 // Catch through the wrapper that keeps glog's CHECK from replacing Catch's (tests/support).
 
 namespace {
 
+using raillomer::test::randn3;
+using raillomer::test::uniform;
+using raillomer::test::randomRotation;
+using raillomer::test::makePose;
+using raillomer::test::forwardCamera;
+
 using raillomer::Key;
 using raillomer::X;
 using raillomer::factors::VisualPointFactor;
-
-Eigen::Vector3d randn3(std::mt19937_64& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  return Eigen::Vector3d(n(rng), n(rng), n(rng));
-}
-
-double uniform(std::mt19937_64& rng, double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); }
-
-// Uniformly random rotation angle in [0, max_angle] about a random axis.
-Eigen::Matrix3d randomRotation(std::mt19937_64& rng, double max_angle) {
-  const Eigen::Vector3d axis = randn3(rng).normalized();
-  return raillomer::so3::exp<double>(Eigen::Vector3d(uniform(rng, 0.0, max_angle) * axis));
-}
-
-Eigen::Isometry3d makePose(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = R;
-  T.translation() = t;
-  return T;
-}
-
-// A forward-looking camera on a vehicle (B: x forward, y left, z up; C: x right, y down,
-// z forward): the columns of R_b_c are C's axes in B, tilted down by pitch_rad.
-Eigen::Matrix3d forwardCamera(double pitch_rad) {
-  Eigen::Matrix3d R_b_c;
-  R_b_c << 0, 0, 1, -1, 0, 0, 0, -1, 0;
-  return R_b_c * raillomer::so3::exp<double>(Eigen::Vector3d(-pitch_rad, 0.0, 0.0));
-}
 
 // A point seen by two cameras: anchor pose, observer pose, extrinsic, the point in both camera
 // frames (z-depth d_a in the anchor camera), exact measurements.
