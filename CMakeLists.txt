@@ -65,6 +65,7 @@ add_subdirectory(graph)
 add_subdirectory(factors)
 add_subdirectory(io)
 add_subdirectory(sim)
+add_subdirectory(pipeline)
 
 if(RAILLOMER_BUILD_EXAMPLES)
   add_subdirectory(examples)

@@ -25,8 +25,6 @@ target_compile_definitions(euroc_preintegration PRIVATE RAILLOMER_SHARED_DATA="$
 
 # Real-log runs of the inertial/GNSS sliding window (pipeline/inertial_gnss.h).
 foreach(name comma2k19_fusion kitti_oxts_fusion)
-  if(TARGET ${name} AND TARGET raillomer_pipeline)
-    target_link_libraries(${name} PRIVATE raillomer::pipeline raillomer::io raillomer::eval)
-    target_compile_definitions(${name} PRIVATE RAILLOMER_SHARED_DATA="${RAILLOMER_SHARED_DATA}")
-  endif()
+  target_link_libraries(${name} PRIVATE raillomer::pipeline raillomer::io raillomer::eval)
+  target_compile_definitions(${name} PRIVATE RAILLOMER_SHARED_DATA="${RAILLOMER_SHARED_DATA}")
 endforeach()

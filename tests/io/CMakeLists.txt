@@ -8,6 +8,5 @@ raillomer_add_data_test(test_io_data SOURCES test_real_data.cc test_eval_data.cc
 raillomer_add_data_test(test_real_logs SOURCES test_real_logs.cc DEPS raillomer::io LABELS io)
 raillomer_add_data_test(test_euroc_preintegration SOURCES test_euroc_preintegration.cc DEPS raillomer::io raillomer::factors LABELS io)
 target_include_directories(test_euroc_preintegration PRIVATE ${PROJECT_SOURCE_DIR}/examples)
-if(TARGET raillomer_pipeline)  # until the top-level CMakeLists.txt adds pipeline/
-  raillomer_add_data_test(test_inertial_gnss_data SOURCES test_inertial_gnss_data.cc DEPS raillomer::pipeline raillomer::eval LABELS pipeline)
-endif()
+raillomer_add_data_test(test_inertial_gnss_data SOURCES test_inertial_gnss_data.cc
+  DEPS raillomer::pipeline raillomer::eval LABELS pipeline)

@@ -1,11 +1,11 @@
 // Issue 6, Run 1: the real EuRoC V1_02 IMU preintegrated over 1 s windows with the ground-truth
 // biases (factors::PreintegratedImuOdom, IMU only) matches the ground-truth deltas to the issue's
 // targets. The method is in examples/euroc_preintegration_eval.h (shared with the program).
-#include <catch2/catch.hpp>
 
 #include "data_path.h"
 #include "euroc_preintegration_eval.h"
 #include "raillomer/io/euroc.h"
+#include "raillomer_catch.h"  // last: see tests/support/raillomer_catch.h
 
 using namespace raillomer;
 

@@ -1,0 +1,5 @@
+# pipeline: estimators that consume sensor messages (io) and run factor graphs (graph, factors).
+file(GLOB RAILLOMER_PIPELINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
+raillomer_add_library(pipeline SOURCES ${RAILLOMER_PIPELINE_SOURCES}
+  PUBLIC_DEPS raillomer::graph raillomer::factors raillomer::io Eigen3::Eigen
+  PRIVATE_DEPS yaml-cpp raillomer::eval)
