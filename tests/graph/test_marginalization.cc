@@ -125,6 +125,54 @@ TEST_CASE("sliding window with Schur marginalization equals the batch solution o
   REQUIRE(landmarks_marginalized == kStates - 5);
 }
 
+TEST_CASE("marginalizing the second-newest state keeps the window equal to the batch solution",
+          "[graph][marginalization]") {
+  // A linear chain x0..x5 (3-dim) with a prior, consecutive and skip-one factors, and a landmark
+  // anchored at x4. Marginalizing x4 (the second-newest, as for a frame that is not a keyframe)
+  // with its landmark must leave x0..x3 and x5 with the batch estimates and marginal covariances
+  // (exact for linear-Gaussian factors; 1e-8 as in the chain test above).
+  std::mt19937_64 rng(99);
+  SlidingWindowOptions wo;
+  wo.max_keyframes = 10;
+  wo.solver = tightSolver();
+  SlidingWindow window(wo);
+  FactorGraph batch;
+  Values batch_values;
+  for (int i = 0; i < 6; ++i) {
+    window.addVariable(X(i), Eigen::Vector3d::Zero(), manifolds::vector(3));
+    window.addState(i, {X(i)});
+    batch_values.insertVector(X(i), Eigen::Vector3d::Zero());
+  }
+  window.addVariable(L(4), Eigen::VectorXd::Zero(1), manifolds::vector(1));
+  batch_values.insertVector(L(4), Eigen::VectorXd::Zero(1));
+  std::vector<FactorPtr> fs = {randomLinear(rng, {X(0)}, {3}, 3)};
+  for (int i = 1; i < 6; ++i) fs.push_back(randomLinear(rng, {X(i - 1), X(i)}, {3, 3}, 3));
+  for (int i = 2; i < 6; ++i) fs.push_back(randomLinear(rng, {X(i - 2), X(i)}, {3, 3}, 2));
+  fs.push_back(randomLinear(rng, {X(4), L(4)}, {3, 1}, 1));
+  fs.push_back(randomLinear(rng, {X(4), X(5), L(4)}, {3, 3, 1}, 1));
+  for (const auto& f : fs) {
+    window.addFactor(f);
+    batch.add(f);
+  }
+  REQUIRE(window.landmarksOnlyHeldBy(4) == std::vector<Key>{L(4)});
+  const MarginalizationReport rep = window.marginalizeState(4);
+  INFO(rep.summary());
+  REQUIRE(rep.marginalized_dim == 4);
+  REQUIRE(rep.kept_keys == std::vector<Key>{X(2), X(3), X(5)});
+  REQUIRE(window.stateIds() == std::vector<SlidingWindow::StateId>{0, 1, 2, 3, 5});
+  REQUIRE(!window.values().exists(L(4)));
+  REQUIRE(window.optimize().usable);
+  REQUIRE(batch.solve(batch_values, tightSolver()).usable);
+  const std::vector<Key> keys = {X(0), X(1), X(2), X(3), X(5)};
+  for (Key k : keys) {
+    INFO("state " << keyString(k));
+    REQUIRE((window.values().vector(k) - batch_values.vector(k)).cwiseAbs().maxCoeff() < 1e-8);
+  }
+  const Eigen::MatrixXd Pw = window.marginalCovariance(keys);
+  const Eigen::MatrixXd Pb = marginalCovariance(batch.factors(), batch_values, batch_values.keys(), keys);
+  REQUIRE((Pw - Pb).cwiseAbs().maxCoeff() < 1e-8);
+}
+
 TEST_CASE("marginalizing a pose reports the rank of what it marginalizes and of the prior it leaves",
           "[graph][marginalization]") {
   // x0 -- between -- x1, GNSS with lever arm on x0 only. H_00 from the between factor alone is
