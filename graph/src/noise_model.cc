@@ -5,6 +5,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 namespace raillomer {
 
@@ -12,7 +13,20 @@ using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowM
 
 NoiseModel::NoiseModel(Kind kind, Eigen::MatrixXd R) : kind_(kind), dim_(static_cast<int>(R.rows())), R_(std::move(R)) {
   if (kind_ != Kind::SqrtInformation) inv_sigmas_ = R_.diagonal();
+  lower_triangular_ = kind_ == Kind::SqrtInformation && R_.isLowerTriangular(0.0);
 }
+
+namespace {
+// Whitening must not allocate (it runs inside every factor evaluation): products go through a
+// per-thread scratch that grows once. A lower-triangular R (from covariance()) uses the
+// triangular product; a residual with such an R is whitened in place from the last row up
+// (row i needs entries k <= i, not yet overwritten).
+thread_local std::vector<double> t_whiten_scratch;  // grows to the largest product, never shrinks
+double* scratch(size_t n) {
+  if (t_whiten_scratch.size() < n) t_whiten_scratch.resize(n);
+  return t_whiten_scratch.data();
+}
+}  // namespace
 
 std::shared_ptr<const NoiseModel> NoiseModel::isotropic(int dim, double sigma) {
   if (dim <= 0) throw std::invalid_argument("isotropic noise: dimension must be positive");
@@ -64,8 +78,12 @@ Eigen::MatrixXd NoiseModel::covarianceMatrix() const {
 
 void NoiseModel::whitenResidual(double* r) const {
   Eigen::Map<Eigen::VectorXd> v(r, dim_);
-  if (kind_ == Kind::SqrtInformation) {
-    v = (R_ * v).eval();
+  if (lower_triangular_) {
+    for (int i = dim_ - 1; i >= 0; --i) v[i] = R_.row(i).head(i + 1).dot(v.head(i + 1));
+  } else if (kind_ == Kind::SqrtInformation) {
+    Eigen::Map<Eigen::VectorXd> tmp(scratch(dim_), dim_);
+    tmp.noalias() = R_ * v;
+    v = tmp;
   } else {
     v.array() *= inv_sigmas_.array();
   }
@@ -73,8 +91,14 @@ void NoiseModel::whitenResidual(double* r) const {
 
 void NoiseModel::whitenJacobian(double* J, int cols) const {
   Eigen::Map<RowMat> M(J, dim_, cols);
-  if (kind_ == Kind::SqrtInformation) {
-    M = (R_ * M).eval();
+  if (lower_triangular_) {
+    Eigen::Map<RowMat> tmp(scratch(static_cast<size_t>(dim_) * cols), dim_, cols);
+    tmp.noalias() = R_.triangularView<Eigen::Lower>() * M;
+    M = tmp;
+  } else if (kind_ == Kind::SqrtInformation) {
+    Eigen::Map<RowMat> tmp(scratch(static_cast<size_t>(dim_) * cols), dim_, cols);
+    tmp.noalias() = R_ * M;
+    M = tmp;
   } else {
     M.array().colwise() *= inv_sigmas_.array();
   }

@@ -36,6 +36,7 @@ class NoiseModel {
   int dim_;
   Eigen::MatrixXd R_;
   Eigen::VectorXd inv_sigmas_;  // isotropic / diagonal
+  bool lower_triangular_ = false;  // R lower triangular (covariance()): whitened in place
 };
 
 using NoiseModelPtr = std::shared_ptr<const NoiseModel>;
