@@ -3,6 +3,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "raillomer/factors/lidar_point.h"
 #include "raillomer/graph/so3.h"
 
 namespace raillomer::factors {
@@ -46,32 +47,13 @@ void LidarEdgeFactor::init(const Eigen::Vector3d& e2_w, double min_line_length_m
 }
 
 bool LidarEdgeFactor::evaluate(const double* const* parameters, double* residual, double** jacobians) const {
-  const Eigen::Map<const Eigen::Vector3d> p_w_b(parameters[0]);
-  const Eigen::Map<const Eigen::Quaterniond> q_w_b(parameters[0] + 3);
-  const Eigen::Matrix3d R_w_b = q_w_b.toRotationMatrix();
-  Eigen::Matrix3d R_b_l = R_b_l_;
-  Eigen::Vector3d t_b_l = t_b_l_;
-  if (estimates_extrinsic_) {
-    R_b_l = Eigen::Map<const Eigen::Quaterniond>(parameters[1] + 3).toRotationMatrix();
-    t_b_l = Eigen::Map<const Eigen::Vector3d>(parameters[1]);
-  }
-  const Eigen::Vector3d p_b = R_b_l * p_l_ + t_b_l;
-  const Eigen::Vector3d p_w = R_w_b * p_b + p_w_b;
-  Eigen::Map<Eigen::Vector2d>{residual} = Bt_ * (p_w - e1_w_);
-
-  if (jacobians) {
-    const Eigen::Matrix<double, 2, 3> BtR = Bt_ * R_w_b;
-    if (jacobians[0]) {
-      Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>> J(jacobians[0]);
-      J.leftCols<3>() = Bt_;
-      J.rightCols<3>() = -BtR * so3::hat<double>(p_b);
-    }
-    if (estimates_extrinsic_ && jacobians[1]) {
-      Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>> J(jacobians[1]);
-      J.leftCols<3>() = BtR;
-      J.rightCols<3>() = -(BtR * R_b_l) * so3::hat<double>(p_l_);
-    }
-  }
+  const bool want_pose = jacobians && jacobians[0];
+  const bool want_ext = jacobians && estimates_extrinsic_ && jacobians[1];
+  const LidarPointInWorld pt = lidarPointInWorld(parameters[0], estimates_extrinsic_ ? parameters[1] : nullptr, R_b_l_,
+                                                 t_b_l_, p_l_, want_pose, want_ext);
+  Eigen::Map<Eigen::Vector2d>{residual} = Bt_ * (pt.p_w - e1_w_);
+  if (want_pose) Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>{jacobians[0]} = Bt_ * pt.J_pose;
+  if (want_ext) Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>>{jacobians[1]} = Bt_ * pt.J_extrinsic;
   return true;
 }
 

@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "raillomer/factors/lidar_point.h"
 #include "raillomer/graph/so3.h"
 
 namespace raillomer::factors {
@@ -41,32 +42,13 @@ void LidarPlaneFactor::init(const Eigen::Vector3d& n_w, double d_w) {
 }
 
 bool LidarPlaneFactor::evaluate(const double* const* parameters, double* residual, double** jacobians) const {
-  const Eigen::Map<const Eigen::Vector3d> p_w_b(parameters[0]);
-  const Eigen::Map<const Eigen::Quaterniond> q_w_b(parameters[0] + 3);
-  const Eigen::Matrix3d R_w_b = q_w_b.toRotationMatrix();
-  Eigen::Matrix3d R_b_l = R_b_l_;
-  Eigen::Vector3d t_b_l = t_b_l_;
-  if (estimates_extrinsic_) {
-    R_b_l = Eigen::Map<const Eigen::Quaterniond>(parameters[1] + 3).toRotationMatrix();
-    t_b_l = Eigen::Map<const Eigen::Vector3d>(parameters[1]);
-  }
-  const Eigen::Vector3d p_b = R_b_l * p_l_ + t_b_l;
-  const Eigen::Vector3d p_w = R_w_b * p_b + p_w_b;
-  residual[0] = n_w_.dot(p_w) + d_w_;
-
-  if (jacobians) {
-    const Eigen::RowVector3d nR = n_w_.transpose() * R_w_b;
-    if (jacobians[0]) {
-      Eigen::Map<Eigen::Matrix<double, 1, 6>> J(jacobians[0]);
-      J.head<3>() = n_w_.transpose();
-      J.tail<3>() = -nR * so3::hat<double>(p_b);
-    }
-    if (estimates_extrinsic_ && jacobians[1]) {
-      Eigen::Map<Eigen::Matrix<double, 1, 6>> J(jacobians[1]);
-      J.head<3>() = nR;
-      J.tail<3>() = -(nR * R_b_l) * so3::hat<double>(p_l_);
-    }
-  }
+  const bool want_pose = jacobians && jacobians[0];
+  const bool want_ext = jacobians && estimates_extrinsic_ && jacobians[1];
+  const LidarPointInWorld pt = lidarPointInWorld(parameters[0], estimates_extrinsic_ ? parameters[1] : nullptr, R_b_l_,
+                                                 t_b_l_, p_l_, want_pose, want_ext);
+  residual[0] = n_w_.dot(pt.p_w) + d_w_;
+  if (want_pose) Eigen::Map<Eigen::Matrix<double, 1, 6>>{jacobians[0]} = n_w_.transpose() * pt.J_pose;
+  if (want_ext) Eigen::Map<Eigen::Matrix<double, 1, 6>>{jacobians[1]} = n_w_.transpose() * pt.J_extrinsic;
   return true;
 }
 

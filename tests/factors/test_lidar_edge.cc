@@ -8,6 +8,7 @@
 
 
 #include "raillomer/factors/lidar_edge.h"
+#include "raillomer/factors/lidar_point.h"
 #include "raillomer/graph/ceres_adapter.h"
 #include "raillomer/graph/factor_graph.h"
 #include "raillomer/graph/jacobian_checker.h"
@@ -206,6 +207,44 @@ TEST_CASE("lidar_edge AutoDiff reference equals the analytic factor", "[factors]
         // Tangent Jacobians of whitened residuals (entries up to ~1e3): 1e-8 absolute.
         CHECK((Ja[b] * P - Jd[b] * P).cwiseAbs().maxCoeff() < 1e-8);
       }
+    }
+  }
+}
+
+TEST_CASE("lidarPointInWorld Jacobians match central differences through the pose manifold", "[factors][lidar]") {
+  // The geometry helper shared by the edge and plane factors (lidar_point.h). Step 1e-6 with
+  // points at ~30 m: truncation and round-off stay below 1e-7, tolerance 1e-6 absolute.
+  std::mt19937_64 rng(5);
+  const auto& pose_manifold = *raillomer::manifolds::pose();
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Matrix<double, 7, 1> x = raillomer::poseToAmbient(randomPose(rng, 1.0, 50.0));
+    const Eigen::Matrix<double, 7, 1> e = raillomer::poseToAmbient(randomPose(rng, 0.2, 1.0));
+    const Eigen::Vector3d p_l = randomVec(rng, 20.0);
+    const auto pt = raillomer::factors::lidarPointInWorld(x.data(), e.data(), Eigen::Matrix3d::Identity(),
+                                                          Eigen::Vector3d::Zero(), p_l, true, true);
+    for (int block = 0; block < 2; ++block) {
+      const Eigen::Matrix<double, 7, 1>& base = block == 0 ? x : e;
+      Eigen::Matrix<double, 3, 6> numeric;
+      for (int k = 0; k < 6; ++k) {
+        Eigen::Matrix<double, 6, 1> d = Eigen::Matrix<double, 6, 1>::Zero();
+        Eigen::Matrix<double, 7, 1> xp, xm;
+        d[k] = 1e-6;
+        pose_manifold.Plus(base.data(), d.data(), xp.data());
+        d[k] = -1e-6;
+        pose_manifold.Plus(base.data(), d.data(), xm.data());
+        const double* pose_p = block == 0 ? xp.data() : x.data();
+        const double* pose_m = block == 0 ? xm.data() : x.data();
+        const double* ext_p = block == 1 ? xp.data() : e.data();
+        const double* ext_m = block == 1 ? xm.data() : e.data();
+        const Eigen::Vector3d wp = raillomer::factors::lidarPointInWorld(pose_p, ext_p, Eigen::Matrix3d::Identity(),
+                                                                         Eigen::Vector3d::Zero(), p_l, false, false).p_w;
+        const Eigen::Vector3d wm = raillomer::factors::lidarPointInWorld(pose_m, ext_m, Eigen::Matrix3d::Identity(),
+                                                                         Eigen::Vector3d::Zero(), p_l, false, false).p_w;
+        numeric.col(k) = (wp - wm) / 2e-6;
+      }
+      const Eigen::Matrix<double, 3, 6>& analytic = block == 0 ? pt.J_pose : pt.J_extrinsic;
+      INFO("trial " << trial << " block " << block);
+      REQUIRE((analytic - numeric).cwiseAbs().maxCoeff() < 1e-6);
     }
   }
 }
