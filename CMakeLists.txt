@@ -20,8 +20,6 @@ endif()
 option(RAILLOMER_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(RAILLOMER_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(RAILLOMER_BUILD_EXAMPLES "Build the examples and the raillomer command line" ON)
-option(RAILLOMER_WITH_PCL "Find PCL (needed by the LiDAR front end)" ON)
-option(RAILLOMER_WITH_OPENCV "Find OpenCV (needed by the vision front end and simulator camera)" ON)
 set(RAILLOMER_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder of real recordings read by the data tests (skipped when absent)")
 
@@ -36,27 +34,25 @@ if(NOT "SuiteSparse" IN_LIST CERES_COMPILED_COMPONENTS)
 endif()
 find_package(yaml-cpp REQUIRED)
 
-# Optional heavy dependencies, wired in for the modules that will need them.
-if(RAILLOMER_WITH_PCL)
-  find_package(PCL 1.13 QUIET COMPONENTS common kdtree io)
-  if(PCL_FOUND)
-    add_library(raillomer_pcl INTERFACE)
-    target_include_directories(raillomer_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
-    target_link_libraries(raillomer_pcl INTERFACE ${PCL_LIBRARIES})
-    add_library(raillomer::pcl ALIAS raillomer_pcl)
-  endif()
-  message(STATUS "RailLoMer: PCL found: ${PCL_FOUND}")
-endif()
-if(RAILLOMER_WITH_OPENCV)
-  find_package(OpenCV 4.6 QUIET COMPONENTS core imgproc imgcodecs)
-  if(OpenCV_FOUND)
-    add_library(raillomer_opencv INTERFACE)
-    target_include_directories(raillomer_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
-    target_link_libraries(raillomer_opencv INTERFACE ${OpenCV_LIBS})
-    add_library(raillomer::opencv ALIAS raillomer_opencv)
-  endif()
-  message(STATUS "RailLoMer: OpenCV found: ${OpenCV_FOUND}")
-endif()
+# PCL (LiDAR front end: k-d tree baseline, voxel filter, registration baselines), OpenCV (camera
+# simulation image files, vision front end) and nanoflann (local-map k-NN). Wrapped in interface
+# targets so their include folders are SYSTEM (no warnings from them) and only the modules that
+# need them pay their compile cost.
+# Debian 12's VTK (pulled in by PCL's io component) names MPI::MPI_C in its link interface
+# without finding MPI itself: find it first, or generation fails for any target linking PCL.
+enable_language(C)
+find_package(MPI QUIET COMPONENTS C)
+find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree io filters registration)
+add_library(raillomer_pcl INTERFACE)
+target_include_directories(raillomer_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
+target_link_libraries(raillomer_pcl INTERFACE ${PCL_LIBRARIES})
+add_library(raillomer::pcl ALIAS raillomer_pcl)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs video)
+add_library(raillomer_opencv INTERFACE)
+target_include_directories(raillomer_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(raillomer_opencv INTERFACE ${OpenCV_LIBS})
+add_library(raillomer::opencv ALIAS raillomer_opencv)
+find_package(nanoflann REQUIRED)
 
 include(GNUInstallDirs)
 include(cmake/RaillomerHelpers.cmake)
@@ -65,6 +61,7 @@ add_subdirectory(graph)
 add_subdirectory(factors)
 add_subdirectory(io)
 add_subdirectory(sim)
+add_subdirectory(frontends)
 add_subdirectory(pipeline)
 
 if(RAILLOMER_BUILD_EXAMPLES)

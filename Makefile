@@ -10,7 +10,8 @@ CMAKE_ARGS ?=
 # Debian 12 packages the build and the tests need.
 DEBIAN_PACKAGES := cmake g++ make ccache pkg-config \
   libeigen3-dev libceres-dev libsuitesparse-dev libyaml-cpp-dev catch2 libbenchmark-dev \
-  libgeographiclib-dev gnuplot-nox
+  libgeographiclib-dev gnuplot-nox \
+  libpcl-dev libopencv-dev libnanoflann-dev
 
 .PHONY: all deps configure build test demo bench clean
 

@@ -1,5 +1,6 @@
 #include "raillomer/io/dataset_reader.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -9,6 +10,8 @@
 #include "line_reader.h"
 #include "raillomer/io/calibration_yaml.h"
 #include "raillomer/io/dataset_format.h"
+#include "raillomer/io/image_file.h"
+#include "raillomer/io/pcd.h"
 #include "raillomer/io/text_format.h"
 
 namespace raillomer::io {
@@ -48,8 +51,9 @@ class CsvSensorFile {
     }
   }
 
-  // Reads the next row; false at end of file.
-  bool next(std::int64_t& t_ns, std::vector<double>& values) {
+  // Reads the next row, checking the column count and the time column; false at end of file.
+  // The fields stay valid until the next call.
+  bool nextRaw(std::int64_t& t_ns, const std::vector<std::string_view>*& fields) {
     if (!reader_.next(line_)) return false;
     detail::splitChar(line_, ',', fields_);
     if (fields_.size() != columns_.size())
@@ -65,11 +69,21 @@ class CsvSensorFile {
     any_ = true;
     last_t_ns_ = *t;
     t_ns = *t;
+    fields = &fields_;
+    return true;
+  }
+
+  // Reads the next row of an integer ns time + finite doubles; false at end of file.
+  bool next(std::int64_t& t_ns, std::vector<double>& values) {
+    const std::vector<std::string_view>* fields = nullptr;
+    if (!nextRaw(t_ns, fields)) return false;
     values.resize(columns_.size() - 1);
     for (std::size_t i = 1; i < columns_.size(); ++i) values[i - 1] = detail::finiteField(reader_, fields_, i, columns_[i]);
     return true;
   }
 
+  long lineNumber() const { return reader_.lineNumber(); }
+  const std::string& path() const { return reader_.path(); }
   [[noreturn]] void fail(const std::string& message) const { reader_.fail(message); }
   const std::string& column(std::size_t i) const { return columns_[i]; }
 
@@ -85,6 +99,81 @@ class CsvSensorFile {
   std::vector<std::string_view> fields_;
   std::int64_t last_t_ns_ = 0;
   bool any_ = false;
+};
+
+// One line of lidar.csv (a = duration_ns, b = points) or images.csv (a = width, b = height).
+struct IndexEntry {
+  std::int64_t t_ns = 0;
+  std::int64_t a = 0, b = 0;
+  std::string file;  // relative to the dataset folder, e.g. "lidar/123.pcd"
+  long line = 0;     // 1-based line in the index file
+};
+
+// lidar.csv or images.csv: rows t_ns, two integer columns, the relative path of the frame file.
+// Optional: absent means no such sensor (a dataset written before part 2); then the folder must
+// be absent too (frame files without their index would be silently ignored).
+class IndexFile {
+ public:
+  IndexFile(const std::string& dir, const char* name, const std::string& what, const char* header, const char* subdir,
+            const char* extension, std::int64_t min_a, std::int64_t min_b)
+      : dir_(dir), subdir_(subdir), extension_(extension), min_a_(min_a), min_b_(min_b) {
+    const std::string path = dir + "/" + name;
+    if (!std::filesystem::exists(path)) {
+      if (std::filesystem::exists(dir + "/" + subdir))
+        throw DataError(path, 0,
+                        std::string("missing index: the folder ") + subdir + "/ exists but " + name +
+                            " does not; expected " + name + " listing its files (docs/DATASET.md)");
+      return;
+    }
+    file_.emplace(path, what, header);
+  }
+
+  // Reads and checks the next line; false at end of file (or when the index is absent).
+  bool next(IndexEntry& e) {
+    const std::vector<std::string_view>* fields = nullptr;
+    if (!file_ || !file_->nextRaw(e.t_ns, fields)) return false;
+    e.line = file_->lineNumber();
+    e.a = intColumn(*fields, 1, min_a_);
+    e.b = intColumn(*fields, 2, min_b_);
+    e.file = std::string((*fields)[3]);
+    const std::string prefix = subdir_ + "/";
+    const std::string_view stem = std::string_view(e.file).substr(
+        std::min(prefix.size(), e.file.size()),
+        e.file.size() >= prefix.size() + extension_.size() ? e.file.size() - prefix.size() - extension_.size() : 0);
+    const bool shape_ok = e.file.size() > prefix.size() + extension_.size() && e.file.compare(0, prefix.size(), prefix) == 0 &&
+                          e.file.compare(e.file.size() - extension_.size(), extension_.size(), extension_) == 0 &&
+                          stem.find('/') == std::string_view::npos && stem.find('\\') == std::string_view::npos &&
+                          stem != "." && stem != "..";
+    if (!shape_ok)
+      file_->fail("column 4 (file): '" + e.file + "' is not a file name of the form '" + prefix + "NAME" + extension_ +
+                  "'; expected a file directly in the folder " + subdir_ + "/ of the dataset");
+    if (!std::filesystem::is_regular_file(dir_ + "/" + e.file))
+      file_->fail("column 4 (file): the referenced file '" + e.file + "' does not exist (" + dir_ + "/" + e.file +
+                  "); expected the file this line lists");
+    return true;
+  }
+
+  // Fails naming the index file and the line of entry e.
+  [[noreturn]] void fail(const IndexEntry& e, const std::string& message) const {
+    throw DataError(file_->path(), e.line, message);
+  }
+  std::string fullPath(const IndexEntry& e) const { return dir_ + "/" + e.file; }
+  const std::string& path() const { return file_->path(); }
+  const std::string& column(std::size_t i) const { return file_->column(i); }
+
+ private:
+  std::int64_t intColumn(const std::vector<std::string_view>& fields, std::size_t i, std::int64_t min) const {
+    const auto v = parseInt64(fields[i]);
+    const std::string col = "column " + std::to_string(i + 1) + " (" + file_->column(i) + ")";
+    if (!v) file_->fail(col + ": '" + std::string(fields[i]) + "' is not an integer; expected an integer >= " + std::to_string(min));
+    if (*v < min || *v > std::numeric_limits<int>::max())
+      file_->fail(col + ": " + std::to_string(*v) + " is out of range; expected an integer in [" + std::to_string(min) +
+                  ", " + std::to_string(std::numeric_limits<int>::max()) + "]");
+    return *v;
+  }
+  std::string dir_, subdir_, extension_;
+  std::int64_t min_a_, min_b_;
+  std::optional<CsvSensorFile> file_;
 };
 
 void checkUnitQuaternion(const CsvSensorFile& f, const Eigen::Quaterniond& q) {
@@ -127,16 +216,62 @@ std::optional<GroundTruthState> GroundTruthStatesReader::next() {
 // ---------------------------------------------------------------- sensors
 
 struct DatasetReader::Impl {
-  enum Source { kImu = 0, kOdometer = 1, kGnss = 2, kSources = 3 };
+  // Sources in the order of SensorMessage's alternatives, which is also the order of equal times.
+  enum Source { kImu = 0, kOdometer = 1, kGnss = 2, kSources = 3, kLidar = 3, kImages = 4, kAllSources = 5 };
   explicit Impl(const std::string& dir)
       : files{CsvSensorFile(dir + "/" + dataset::kImuFile, "IMU file", dataset::kImuHeader),
               CsvSensorFile(dir + "/" + dataset::kOdometerFile, "odometer file", dataset::kOdometerHeader),
-              CsvSensorFile(dir + "/" + dataset::kGnssFile, "GNSS file", dataset::kGnssHeader)} {
-    for (int s = 0; s < kSources; ++s) advance(s);
+              CsvSensorFile(dir + "/" + dataset::kGnssFile, "GNSS file", dataset::kGnssHeader)},
+        index{IndexFile(dir, dataset::kLidarIndexFile, "LiDAR index file", dataset::kLidarIndexHeader,
+                        dataset::kLidarDir, dataset::kLidarFileExtension, 0, 0),
+              IndexFile(dir, dataset::kImagesIndexFile, "image index file", dataset::kImagesIndexHeader,
+                        dataset::kImagesDir, dataset::kImageFileExtension, 1, 1)} {
+    for (int s = 0; s < kAllSources; ++s) advance(s);
+  }
+
+  bool hasPending(int s) const { return s < kSources ? pending[s].has_value() : entry_valid[s - kSources]; }
+
+  // The pending message of source s; a LiDAR frame or image is loaded from its file only now,
+  // so at most one frame file is in memory at a time.
+  SensorMessage take(int s) {
+    if (s < kSources) return std::move(*pending[s]);
+    const IndexFile& idx = index[s - kSources];
+    const IndexEntry& e = entries[s - kSources];
+    const double t = nsToSeconds(e.t_ns);
+    const std::string where = "; the file is listed at " + idx.path() + ":" + std::to_string(e.line);
+    if (s == kLidar) {
+      LidarFrame f;
+      try {
+        f = readPcd(idx.fullPath(e), t, nsToSeconds(e.a));
+      } catch (const DataError& err) {
+        throw DataError(err.file(), err.line(), err.message() + where);
+      }
+      if (static_cast<std::int64_t>(f.points.size()) != e.b)
+        idx.fail(e, "column 3 (points): the index says " + std::to_string(e.b) + " points but " + e.file + " holds " +
+                        std::to_string(f.points.size()) + "; expected the POINTS count of the file");
+      return f;
+    }
+    CameraImage im;
+    try {
+      im = readPng(idx.fullPath(e), t);
+    } catch (const DataError& err) {
+      throw DataError(err.file(), err.line(), err.message() + where);
+    }
+    if (im.width != e.a || im.height != e.b)
+      idx.fail(e, "columns 2-3 (width, height): the index says " + std::to_string(e.a) + "x" + std::to_string(e.b) +
+                      " but " + e.file + " is " + std::to_string(im.width) + "x" + std::to_string(im.height) +
+                      "; expected the size of the image file");
+    return im;
   }
 
   // Reads the next message of source s into pending[s] (or clears it at end of file).
   void advance(int s) {
+    if (s >= kSources) {
+      const int k = s - kSources;
+      entry_valid[k] = index[k].next(entries[k]);
+      if (entry_valid[k]) pending_ns[s] = entries[k].t_ns;
+      return;
+    }
     std::int64_t t_ns = 0;
     if (!files[s].next(t_ns, values)) {
       pending[s].reset();
@@ -180,8 +315,11 @@ struct DatasetReader::Impl {
   }
 
   std::array<CsvSensorFile, kSources> files;
+  std::array<IndexFile, 2> index;
+  std::array<IndexEntry, 2> entries;
+  std::array<bool, 2> entry_valid{};
   std::array<std::optional<SensorMessage>, kSources> pending;
-  std::array<std::int64_t, kSources> pending_ns{};
+  std::array<std::int64_t, kAllSources> pending_ns{};
   std::vector<double> values;
 };
 
@@ -195,10 +333,10 @@ DatasetReader::~DatasetReader() = default;
 
 std::optional<SensorMessage> DatasetReader::next() {
   int best = -1;
-  for (int s = 0; s < Impl::kSources; ++s)
-    if (impl_->pending[s] && (best < 0 || impl_->pending_ns[s] < impl_->pending_ns[best])) best = s;
+  for (int s = 0; s < Impl::kAllSources; ++s)
+    if (impl_->hasPending(s) && (best < 0 || impl_->pending_ns[s] < impl_->pending_ns[best])) best = s;
   if (best < 0) return std::nullopt;
-  std::optional<SensorMessage> out = std::move(impl_->pending[best]);
+  std::optional<SensorMessage> out = impl_->take(best);
   impl_->advance(best);
   return out;
 }

@@ -8,6 +8,8 @@
 #include "raillomer/io/calibration_yaml.h"
 #include "raillomer/io/dataset_format.h"
 #include "raillomer/io/errors.h"
+#include "raillomer/io/image_file.h"
+#include "raillomer/io/pcd.h"
 #include "raillomer/io/text_format.h"
 
 namespace raillomer::io {
@@ -38,6 +40,8 @@ DatasetWriter::DatasetWriter(const std::string& dir, const Calibration& calibrat
   open(gnss_, dataset::kGnssFile, dataset::kGnssHeader);
   open(gt_tum_, dataset::kGroundTruthTumFile, dataset::kGroundTruthTumHeader);
   open(gt_states_, dataset::kGroundTruthStatesFile, dataset::kGroundTruthStatesHeader);
+  open(lidar_, dataset::kLidarIndexFile, dataset::kLidarIndexHeader);
+  open(images_, dataset::kImagesIndexFile, dataset::kImagesIndexHeader);
 }
 
 DatasetWriter::~DatasetWriter() {
@@ -74,7 +78,9 @@ void DatasetWriter::write(const SensorMessage& m) {
         using T = std::decay_t<decltype(x)>;
         if constexpr (std::is_same_v<T, ImuSample>) writeImu(x);
         else if constexpr (std::is_same_v<T, OdometerSample>) writeOdometer(x);
-        else writeGnss(x);
+        else if constexpr (std::is_same_v<T, GnssFix>) writeGnss(x);
+        else if constexpr (std::is_same_v<T, LidarFrame>) writeLidar(x);
+        else writeImage(x);
       },
       m);
 }
@@ -104,6 +110,53 @@ void DatasetWriter::writeGnss(const GnssFix& f) {
   gnss_.out << line << '\n';
 }
 
+void DatasetWriter::ensureDir(bool& created, const char* name) {
+  if (created) return;
+  const std::string path = dir_ + "/" + name;
+  std::error_code ec;
+  std::filesystem::create_directories(path, ec);
+  if (ec) throw DataError(path, 0, "cannot create folder: " + ec.message());
+  created = true;
+}
+
+void DatasetWriter::writeLidar(const LidarFrame& f) {
+  if (closed_) throw std::logic_error("DatasetWriter: write after close()");
+  if (!std::isfinite(f.duration_s) || f.duration_s < 0)
+    throw std::invalid_argument("DatasetWriter: LiDAR frame at " + formatDouble(f.t) + " s: duration " +
+                                formatDouble(f.duration_s) + " s is not a finite value >= 0");
+  const std::int64_t duration_ns = secondsToNs(f.duration_s);
+  const double stored_duration_s = nsToSeconds(duration_ns);
+  for (std::size_t i = 0; i < f.points.size(); ++i) {
+    const LidarPoint& p = f.points[i];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z) || !std::isfinite(p.intensity))
+      throw std::invalid_argument("DatasetWriter: LiDAR frame at " + formatDouble(f.t) + " s: point " +
+                                  std::to_string(i) + " has a non-finite coordinate or intensity");
+    if (!pcdTimeOffsetInRange(p.time_offset_s, stored_duration_s))
+      throw std::invalid_argument("DatasetWriter: LiDAR frame at " + formatDouble(f.t) + " s: point " +
+                                  std::to_string(i) + " has time offset " + formatDouble(f.points[i].time_offset_s) +
+                                  " s outside [0, " + formatDouble(stored_duration_s) + "] s (duration at 1 ns)");
+  }
+  const std::int64_t t_ns = checkTime(lidar_, f.t);
+  ensureDir(lidar_dir_created_, dataset::kLidarDir);
+  const std::string file = std::string(dataset::kLidarDir) + "/" + std::to_string(t_ns) + dataset::kLidarFileExtension;
+  writePcd(dir_ + "/" + file, f.points, stored_duration_s);
+  lidar_.out << t_ns << ',' << duration_ns << ',' << f.points.size() << ',' << file << '\n';
+}
+
+void DatasetWriter::writeImage(const CameraImage& im) {
+  if (closed_) throw std::logic_error("DatasetWriter: write after close()");
+  if (im.width <= 0 || im.height <= 0 ||
+      im.pixels.size() != static_cast<std::size_t>(im.width) * static_cast<std::size_t>(im.height))
+    throw std::invalid_argument("DatasetWriter: image at " + formatDouble(im.t) + " s: size " +
+                                std::to_string(im.width) + "x" + std::to_string(im.height) + " with " +
+                                std::to_string(im.pixels.size()) + " pixels; expected positive sizes and width * height pixels");
+  const std::int64_t t_ns = checkTime(images_, im.t);
+  ensureDir(images_dir_created_, dataset::kImagesDir);
+  const std::string file = std::string(dataset::kImagesDir) + "/" + std::to_string(t_ns) + dataset::kImageFileExtension;
+  writePng(dir_ + "/" + file, im);
+  images_.out << t_ns << ',' << im.width << ',' << im.height << ',' << file << '\n';
+}
+
 void DatasetWriter::writeGroundTruth(const GroundTruthState& s) {
   const std::int64_t t_ns = checkTime(gt_states_, s.t);
   gt_tum_.last_t_ns = t_ns;
@@ -127,7 +180,7 @@ void DatasetWriter::writeGroundTruth(const GroundTruthState& s) {
 void DatasetWriter::close() {
   if (closed_) return;
   closed_ = true;
-  for (Sink* s : {&imu_, &odom_, &gnss_, &gt_tum_, &gt_states_}) {
+  for (Sink* s : {&imu_, &odom_, &gnss_, &gt_tum_, &gt_states_, &lidar_, &images_}) {
     if (!s->out.is_open()) continue;
     s->out.close();
     if (!s->out) throw DataError(s->path, 0, "write failed (disk full or file removed?)");

@@ -1,6 +1,7 @@
 #pragma once
 // Helpers of the io tests: scratch folders, random valid datasets, file editing.
 #include <filesystem>
+#include <cstdint>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -143,6 +144,53 @@ inline RandomDataset randomDataset(std::mt19937_64& rng, int n_imu, int n_odom, 
     d.states.push_back(s);
   }
   return d;
+}
+
+// A LiDAR frame of n random points (coordinates within +-200 m, intensities in [0, 255], time
+// offsets in [0, duration_s]; the first and last points sit exactly on the bounds 0 and
+// float(duration_s) when n >= 2).
+inline io::LidarFrame randomLidarFrame(std::mt19937_64& rng, double t, double duration_s, std::size_t n) {
+  std::uniform_real_distribution<float> coord(-200.f, 200.f), intensity(0.f, 255.f);
+  std::uniform_real_distribution<double> frac(0.0, 1.0);
+  io::LidarFrame f;
+  f.t = t;
+  f.duration_s = duration_s;
+  f.points.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    io::LidarPoint& p = f.points[i];
+    p.x = coord(rng);
+    p.y = coord(rng);
+    p.z = coord(rng) * 0.1f;
+    p.intensity = intensity(rng);
+    p.time_offset_s = static_cast<float>(duration_s * frac(rng));  // <= float(duration_s): rounding is monotonic
+  }
+  if (n >= 2) {
+    f.points.front().time_offset_s = 0.f;
+    f.points.back().time_offset_s = static_cast<float>(duration_s);
+  }
+  return f;
+}
+
+// An image of random 8-bit pixels.
+inline io::CameraImage randomImage(std::mt19937_64& rng, double t, int width, int height) {
+  io::CameraImage im;
+  im.t = t;
+  im.width = width;
+  im.height = height;
+  im.pixels.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
+  for (auto& px : im.pixels) px = static_cast<std::uint8_t>(rng() & 0xff);
+  return im;
+}
+
+// Adds n_frames LiDAR frames (0.1 s, n_points points each, 10 Hz) and n_images images (w x h,
+// 20 Hz) to d, starting at the time of d's first message (so that equal times across streams
+// occur: the first frame, the first image and the first message share one time).
+inline void addFramesAndImages(RandomDataset& d, std::mt19937_64& rng, int n_frames, std::size_t n_points, int n_images,
+                               int w, int h) {
+  const double t0 = d.messages.empty() ? 10.0 : io::messageTime(d.messages.front());
+  constexpr double kFrameDurationS = 0.1;
+  for (int k = 0; k < n_frames; ++k) d.messages.push_back(randomLidarFrame(rng, t0 + 0.1 * k, kFrameDurationS, n_points));
+  for (int k = 0; k < n_images; ++k) d.messages.push_back(randomImage(rng, t0 + 0.05 * k, w, h));
 }
 
 inline void writeDataset(const std::string& dir, const io::Calibration& calib, const RandomDataset& d) {

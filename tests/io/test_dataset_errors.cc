@@ -155,6 +155,46 @@ TEST_CASE("every corruption of every dataset file is reported with that file and
   CHECK(cases == 3 * 4 * 10);
 }
 
+TEST_CASE("every CSV corruption of lidar.csv and images.csv is reported with that file and line", "[io][lidar][camera]") {
+  // NaN/Inf/non-numeric do not apply as such (the value columns are integers and a file name);
+  // test_lidar_images.cc covers the column contents.
+  const std::vector<Corruption> kinds = {Corruption::kMissingColumn, Corruption::kExtraColumn, Corruption::kTruncated,
+                                         Corruption::kDuplicateTime, Corruption::kUnsortedTime,
+                                         Corruption::kBadHeaderUnit, Corruption::kNonIntegerTime};
+  test::ScratchDir dir("corruptindex");
+  int cases = 0;
+  for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+    for (const std::string file : {io::dataset::kLidarIndexFile, io::dataset::kImagesIndexFile}) {
+      for (Corruption kind : kinds) {
+        std::mt19937_64 rng(seed * 1000 + static_cast<std::uint64_t>(kind) * 10 + file.size());
+        std::filesystem::remove_all(dir.str());
+        test::RandomDataset d = test::randomDataset(rng, 20, 5, 2, 0);
+        test::addFramesAndImages(d, rng, 6, 30, 6, 8, 6);
+        test::writeDataset(dir.str(), test::randomCalibration(rng), d);
+        const std::string path = dir.file(file);
+        auto lines = test::readLines(path);
+        bool final_newline = true;
+        const long bad_line = corrupt(lines, kind, rng, final_newline);
+        test::writeLines(path, lines, final_newline);
+        INFO("seed " << seed << ", file " << file << ", corruption " << name(kind) << ", line " << bad_line);
+        bool thrown = false;
+        try {
+          readAll(dir.str());
+        } catch (const io::DataError& e) {
+          thrown = true;
+          INFO("message: " << e.what());
+          CHECK(e.file() == path);
+          CHECK(e.line() == bad_line);
+          CHECK(std::string(e.what()).find(expectedPhrase(kind)) != std::string::npos);
+        }
+        CHECK(thrown);
+        ++cases;
+      }
+    }
+  }
+  CHECK(cases == 2 * 2 * 7);
+}
+
 TEST_CASE("a missing dataset file is reported by name", "[io]") {
   for (const std::string file : {io::dataset::kCalibrationFile, io::dataset::kImuFile, io::dataset::kOdometerFile,
                                  io::dataset::kGnssFile}) {

@@ -9,9 +9,15 @@ inline constexpr const char* kOdometerFile = "odometer.csv";
 inline constexpr const char* kGnssFile = "gnss.csv";
 inline constexpr const char* kGroundTruthTumFile = "groundtruth.tum";
 inline constexpr const char* kGroundTruthStatesFile = "groundtruth_states.csv";
-// Reserved for part 2 (LiDAR frames, camera images); the reader ignores them today.
+// LiDAR frames (lidar/<t_ns>.pcd) and camera images (images/<t_ns>.png), listed by the index
+// files lidar.csv and images.csv. Optional: a dataset without the index files has no LiDAR or
+// camera (datasets written before they existed).
 inline constexpr const char* kLidarDir = "lidar";
 inline constexpr const char* kImagesDir = "images";
+inline constexpr const char* kLidarIndexFile = "lidar.csv";
+inline constexpr const char* kImagesIndexFile = "images.csv";
+inline constexpr const char* kLidarFileExtension = ".pcd";
+inline constexpr const char* kImageFileExtension = ".png";
 
 inline constexpr const char* kImuHeader =
     "t_ns,gyro_x_rad_s,gyro_y_rad_s,gyro_z_rad_s,accel_x_m_s2,accel_y_m_s2,accel_z_m_s2";
@@ -21,6 +27,8 @@ inline constexpr const char* kGnssHeader =
 inline constexpr const char* kGroundTruthStatesHeader =
     "t_ns,p_x_m,p_y_m,p_z_m,q_x,q_y,q_z,q_w,v_x_m_s,v_y_m_s,v_z_m_s,"
     "ba_x_m_s2,ba_y_m_s2,ba_z_m_s2,bg_x_rad_s,bg_y_rad_s,bg_z_rad_s,odom_scale";
+inline constexpr const char* kLidarIndexHeader = "t_ns,duration_ns,points,file";
+inline constexpr const char* kImagesIndexHeader = "t_ns,width,height,file";
 inline constexpr const char* kGroundTruthTumHeader = "# t_s x_m y_m z_m qx qy qz qw";
 
 }  // namespace raillomer::io::dataset

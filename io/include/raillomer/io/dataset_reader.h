@@ -1,13 +1,18 @@
 #pragma once
 // Reads a RailLoMer dataset folder (docs/DATASET.md) back into messages, streaming: each sensor
 // file is read line by line and merged in time order with one pending message per file, so
-// memory stays bounded whatever the length of the recording.
+// memory stays bounded whatever the length of the recording. LiDAR frames (lidar.csv +
+// lidar/*.pcd) and camera images (images.csv + images/*.png) are merged from their index files;
+// a frame file is loaded only when its message is returned (one file per next() call).
 //
 // Every problem throws DataError naming the file, the line and what was expected: a missing
 // file, a wrong header (the units are part of the column names), a wrong column count, a
 // non-numeric, NaN or infinite field, a time not strictly after the previous line of the same
 // file (unsorted or duplicate), a truncated last line, or an implausible value (latitude out of
-// range, covariance not positive, quaternion not unit).
+// range, covariance not positive, quaternion not unit). Index lines name an existing frame file
+// whose point count / image size matches the line (else DataError naming the index file and
+// line); errors inside a .pcd / .png file name that file (and header line or point index) and,
+// in the message, the index line that lists it.
 #include <memory>
 #include <optional>
 #include <string>
@@ -22,11 +27,14 @@ namespace raillomer::io {
 class DatasetReader : public SensorStream {
  public:
   // Opens dir: reads calibration.yaml and checks the headers of imu.csv, odometer.csv and
-  // gnss.csv (all required; a sensor without data has a header-only file).
+  // gnss.csv (all required; a sensor without data has a header-only file) and of lidar.csv and
+  // images.csv (optional: absent in datasets written before them means no LiDAR / camera; a
+  // lidar/ or images/ folder without its index file is an error).
   explicit DatasetReader(const std::string& dir);
   ~DatasetReader() override;
 
-  // Next message in time order. Equal times across files come IMU, then odometer, then GNSS.
+  // Next message in time order. Equal times across files come IMU, then odometer, then GNSS,
+  // then LiDAR, then camera (the order of SensorMessage's alternatives).
   std::optional<SensorMessage> next() override;
   const Calibration& calibration() const override { return calibration_; }
 

@@ -1,6 +1,11 @@
 #pragma once
 // Writes a RailLoMer dataset folder (format: docs/DATASET.md):
-//   calibration.yaml, imu.csv, odometer.csv, gnss.csv, groundtruth.tum, groundtruth_states.csv.
+//   calibration.yaml, imu.csv, odometer.csv, gnss.csv, groundtruth.tum, groundtruth_states.csv,
+//   lidar.csv + lidar/<t_ns>.pcd (one binary PCD per LiDAR frame), images.csv +
+//   images/<t_ns>.png (one 8-bit gray PNG per camera image).
+// Every index and sensor file is created with its header; a stream without LiDAR or camera
+// leaves lidar.csv / images.csv header-only (the folders lidar/ and images/ are created with
+// the first frame / image).
 // Sensor timestamps are written as integer nanoseconds (llround(t * 1e9)); the reader returns
 // t_ns / 1e9, which is within 0.5 ns of the written double. Every other number is written in
 // the shortest form that parses back to the identical double (std::to_chars), so values
@@ -25,7 +30,13 @@ class DatasetWriter {
   DatasetWriter(const DatasetWriter&) = delete;
   DatasetWriter& operator=(const DatasetWriter&) = delete;
 
-  // Appends to imu.csv / odometer.csv / gnss.csv according to the alternative held.
+  // Appends to imu.csv / odometer.csv / gnss.csv according to the alternative held; a LidarFrame
+  // is written to lidar/<t_ns>.pcd, then listed in lidar.csv (t_ns, duration_ns, points, file),
+  // a CameraImage to images/<t_ns>.png, then listed in images.csv (t_ns, width, height, file), so
+  // an index line never names a file that was not completely written. A frame must have a
+  // finite duration >= 0 and finite points with time offsets in [0, duration] (checked against
+  // the duration rounded to ns, as the reader sees it); an image positive sizes and width *
+  // height pixels; otherwise std::invalid_argument and nothing is written.
   void write(const SensorMessage& m);
   // Appends to groundtruth.tum (pose, 9-decimal seconds) and groundtruth_states.csv (full state).
   void writeGroundTruth(const GroundTruthState& s);
@@ -47,10 +58,14 @@ class DatasetWriter {
   void writeImu(const ImuSample& s);
   void writeOdometer(const OdometerSample& s);
   void writeGnss(const GnssFix& f);
+  void writeLidar(const LidarFrame& f);
+  void writeImage(const CameraImage& im);
+  void ensureDir(bool& created, const char* name);
 
   std::string dir_;
   bool closed_ = false;
-  Sink imu_, odom_, gnss_, gt_tum_, gt_states_;
+  Sink imu_, odom_, gnss_, gt_tum_, gt_states_, lidar_, images_;
+  bool lidar_dir_created_ = false, images_dir_created_ = false;
 };
 
 }  // namespace raillomer::io

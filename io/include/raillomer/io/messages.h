@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -45,12 +46,36 @@ struct GroundTruthState {
   double odom_scale = 1.0;  // c in paper eq. (6): true speed = c * measured speed
 };
 
+// One LiDAR return in the LiDAR frame L. float is enough: a point is within ~300 m of the
+// sensor (float resolution there < 0.03 mm, far below the 2 cm range noise) and its time offset
+// within one frame (< 1 s, resolution < 0.1 us).
+struct LidarPoint {
+  float x = 0.f, y = 0.f, z = 0.f;  // m, in L
+  float intensity = 0.f;            // calibrated reflectivity scaled to [0, 255]
+  float time_offset_s = 0.f;        // s, point time minus LidarFrame::t (>= 0)
+};
+
+// One LiDAR frame: points in L, each with its own time (t + time_offset_s); the sensor moved
+// during the frame (points are NOT deskewed). t is the time of the frame's first point slot.
+struct LidarFrame {
+  double t = 0.0;         // s, frame start
+  double duration_s = 0.0;  // s, integration time of the frame (e.g. 0.1)
+  std::vector<LidarPoint> points;
+};
+
+// One global-shutter 8-bit grayscale image from camera C; t = mid-exposure time.
+struct CameraImage {
+  double t = 0.0;  // s
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> pixels;  // row-major, width * height bytes
+};
+
 }  // namespace raillomer::io
 
 namespace raillomer::io {
 
-// Every message a SensorStream yields. Part 2 of the simulator adds LiDAR frames and images.
-using SensorMessage = std::variant<ImuSample, OdometerSample, GnssFix>;
+// Every message a SensorStream yields.
+using SensorMessage = std::variant<ImuSample, OdometerSample, GnssFix, LidarFrame, CameraImage>;
 
 // Time of any message.
 inline double messageTime(const SensorMessage& m) {
