@@ -42,3 +42,30 @@ gnss:
   optimistic: {episodes_per_min: 0.5, duration_s: 30, factor: 0.25}
   outliers: {probability: 0.02, min_m: 10, max_m: 50}
   portal: {zone_m: 300, sigma_factor: 3.0, outlier_probability: 0.15}
+lidar:                           # Livox-Horizon-like (issue 5)
+  rate_hz: 10                    # frames of 0.1 s; must divide the IMU rate
+  points_per_second: 240000      # point slots (returns + misses)
+  fov_horizontal_deg: 81.7
+  fov_vertical_deg: 25.1
+  range_noise_m: 0.02            # 1-sigma
+  angular_noise_deg: 0.05        # 1-sigma per axis
+  min_range_m: 0.5
+  max_range_10pct_m: 90          # max range ~ 90 m * sqrt(reflectivity / 10 %): ~255 m at 80 %
+  max_range_cap_m: 260
+camera:                          # global shutter, 8-bit gray (test size; 1280 x 1024 also works)
+  rate_hz: 10                    # must divide the IMU rate
+  width_px: 640
+  height_px: 512
+  fx_px: 480
+  fy_px: 480
+  cx_px: 319.5
+  cy_px: 255.5
+  distortion_k1_k2_p1_p2: [-0.10, 0.02, 0.0, 0.0]   # radial-tangential, OpenCV order
+  exposure_day_s: 0.002
+  exposure_night_s: 0.02
+  motion_blur: false             # true: average blur_samples renders over the exposure
+  blur_samples: 5
+  noise_sigma_day: 2.0           # gray levels, 1-sigma
+  noise_sigma_night: 6.0
+  headlight_range_m: 80
+  max_render_range_m: 300

@@ -42,7 +42,17 @@ run:
     - change_speed: {to_kmh: 37, rate_mps2: 0.3}
     - stop_at: {station: Valley siding, rate_mps2: 0.4}
     - dwell: {duration_s: 10}
+scene:                            # 3-D scene along the line (issue 5)
+  line_class: high_speed          # high_speed | general
+  sleeper_spacing_m: 0.6
+  mast_spacing_m: 50
+  contact_wire_height_m: 5.3
+  tunnel: {clear_area_m2: 90, bracket_spacing_m: 1.5, lamp_spacing_m: 25}
+  stations: {half_length_m: 225, platform_height_m: 1.25, platform_offset_m: 1.75, turnout_offset_m: 300}
+  clutter: {town_radius_m: 800, town_per_100m: 5, country_per_100m: 0.8, min_offset_m: 6, max_offset_m: 60}
 streams:                          # clock offset (stamp minus true time) and dropouts per stream
   imu: {clock_offset_s: 0.0, dropout: {intervals_s: [], rate_per_s: 0.0, mean_length_s: 0.0}}
   odometer: {clock_offset_s: 0.0, dropout: {intervals_s: [], rate_per_s: 0.0, mean_length_s: 0.0}}
   gnss: {clock_offset_s: 0.0, dropout: {intervals_s: [], rate_per_s: 0.0, mean_length_s: 0.0}}
+  lidar: {clock_offset_s: 0.0, dropout: {intervals_s: [], rate_per_s: 0.0, mean_length_s: 0.0}}
+  camera: {clock_offset_s: 0.0, dropout: {intervals_s: [], rate_per_s: 0.0, mean_length_s: 0.0}}

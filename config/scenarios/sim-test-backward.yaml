@@ -32,7 +32,17 @@ run:
     - dwell: {duration_s: 2}
     - change_speed: {to_kmh: 40, rate_mps2: 0.8}
     - cruise: {duration_s: 6.0}
+scene:                            # 3-D scene along the line (issue 5)
+  line_class: general             # high_speed | general
+  sleeper_spacing_m: 0.6
+  mast_spacing_m: 50
+  contact_wire_height_m: 5.8
+  tunnel: {clear_area_m2: 45, bracket_spacing_m: 1.5, lamp_spacing_m: 25}
+  stations: {half_length_m: 150, platform_height_m: 0.76, platform_offset_m: 1.75, turnout_offset_m: 200}
+  clutter: {town_radius_m: 800, town_per_100m: 7, country_per_100m: 1.5, min_offset_m: 6, max_offset_m: 60}
 streams:                          # clock offset (stamp minus true time) and dropouts per stream
   imu: {clock_offset_s: 0.0, dropout: {intervals_s: [], rate_per_s: 0.0, mean_length_s: 0.0}}
   odometer: {clock_offset_s: 0.0, dropout: {intervals_s: [], rate_per_s: 0.0, mean_length_s: 0.0}}
   gnss: {clock_offset_s: 0.0, dropout: {intervals_s: [], rate_per_s: 0.0, mean_length_s: 0.0}}
+  lidar: {clock_offset_s: 0.0, dropout: {intervals_s: [], rate_per_s: 0.0, mean_length_s: 0.0}}
+  camera: {clock_offset_s: 0.0, dropout: {intervals_s: [], rate_per_s: 0.0, mean_length_s: 0.0}}

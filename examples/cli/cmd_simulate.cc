@@ -1,11 +1,13 @@
-// `raillomer simulate SCENARIO [--out DIR] [--preview DIR] [--summary] [--seed N]`: runs the railway simulator
-// (sim/) on a scenario (a preset name from config/scenarios or a YAML path) and writes a dataset
-// folder through io::DatasetWriter, and/or preview plots (gnuplot PNGs).
+// `raillomer simulate SCENARIO [--out DIR] [--preview DIR] [--summary] [--seed N] [--no-lidar] [--no-camera]`:
+// runs the railway simulator (sim/) on a scenario (a preset name from config/scenarios or a YAML
+// path) and writes a dataset folder through io::DatasetWriter (streamed: memory does not grow
+// with the run), and/or preview plots (gnuplot PNGs, LiDAR views, camera frames).
 #include <cstdio>
 #include <cstring>
 #include <exception>
 #include <filesystem>
 #include <string>
+#include <variant>
 
 #include "commands.h"
 #include "raillomer/io/dataset_writer.h"
@@ -19,10 +21,16 @@ namespace {
 void usage(std::FILE* f) {
   std::fprintf(f,
                "usage: raillomer simulate SCENARIO [--out DIR] [--preview DIR] [--summary] [--seed N]\n"
+               "                                   [--no-lidar] [--no-camera]\n"
                "  SCENARIO       preset name (%s/scenarios/<name>.yaml) or a scenario YAML path\n"
                "  --out DIR      write the dataset folder (calibration.yaml, imu.csv, odometer.csv,\n"
-               "                 gnss.csv, groundtruth.tum, groundtruth_states.csv)\n"
-               "  --preview DIR  write PNG plots (track plan/profile, speed, sensor errors; needs gnuplot)\n"
+               "                 gnss.csv, lidar.csv + lidar/*.pcd, images.csv + images/*.png,\n"
+               "                 groundtruth.tum, groundtruth_states.csv; docs/DATASET.md)\n"
+               "  --no-lidar     do not simulate the LiDAR (--out)\n"
+               "  --no-camera    do not simulate the camera (--out)\n"
+               "  --preview DIR  write PNG plots (track plan/profile, speed, sensor errors, a LiDAR frame\n"
+               "                 top-down and side-on, camera frames by day, night and in a tunnel;\n"
+               "                 needs gnuplot)\n"
                "  --seed N       override the scenario's seed\n"
                "  --summary      only print the run's duration and distance (no sensor data)\n"
                "At least one of --out, --preview and --summary is required.\n",
@@ -32,6 +40,7 @@ void usage(std::FILE* f) {
 int runSimulate(int argc, char** argv) {
   std::string scenario_arg, out_dir, preview_dir, seed_arg;
   bool summary_only = false;
+  raillomer::sim::SensorSelection sensors = raillomer::sim::SensorSelection::all();
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](std::string& target) {
@@ -49,6 +58,10 @@ int runSimulate(int argc, char** argv) {
       if (!value(out_dir)) return 2;
     } else if (a == "--preview") {
       if (!value(preview_dir)) return 2;
+    } else if (a == "--no-lidar") {
+      sensors.lidar = false;
+    } else if (a == "--no-camera") {
+      sensors.camera = false;
     } else if (a == "--summary") {
       summary_only = true;
     } else if (a == "--seed") {
@@ -93,25 +106,38 @@ int runSimulate(int argc, char** argv) {
                   profile.endChainage(), track.length() / 1000.0, scenario.run.backward ? "backward" : "forward");
     }
     if (!out_dir.empty()) {
-      raillomer::sim::SimulatedStream stream(scenario);
+      raillomer::sim::SimulatedStream stream(scenario, sensors);
       raillomer::io::DatasetWriter writer(out_dir, stream.calibration());
       stream.setGroundTruthSink([&](const raillomer::io::GroundTruthState& g) { writer.writeGroundTruth(g); });
-      std::size_t n_imu = 0, n_odo = 0, n_gnss = 0;
+      // Messages per type, in SensorMessage's alternative order.
+      std::size_t counts[std::variant_size_v<raillomer::io::SensorMessage>] = {};
+      const double duration = stream.world().profile().duration();
+      const bool heavy = sensors.lidar || sensors.camera;
+      int next_percent = 10;
       while (auto m = stream.next()) {
         writer.write(*m);
-        if (std::holds_alternative<raillomer::io::ImuSample>(*m)) ++n_imu;
-        else if (std::holds_alternative<raillomer::io::OdometerSample>(*m)) ++n_odo;
-        else ++n_gnss;
+        ++counts[m->index()];
+        const double t = raillomer::io::messageTime(*m);
+        if (heavy && duration > 0.0 && t >= 0.01 * next_percent * duration) {
+          std::fprintf(stderr, "simulate %s: %3d %% (%.0f of %.0f s)\n", scenario.name.c_str(), next_percent, t,
+                       duration);
+          next_percent += 10;
+        }
       }
       writer.close();
       const raillomer::sim::SpeedProfile& profile = stream.world().profile();
-      std::printf("simulate %s: %.1f s, %.3f km, %s, imu %zu, odometer %zu, gnss %zu -> %s\n",
+      std::printf("simulate %s: %.1f s, %.3f km, %s, imu %zu, odometer %zu, gnss %zu, lidar %zu, camera %zu -> %s\n",
                   scenario.name.c_str(), profile.duration(), profile.distance() / 1000.0,
-                  scenario.run.backward ? "backward" : "forward", n_imu, n_odo, n_gnss, out_dir.c_str());
+                  scenario.run.backward ? "backward" : "forward", counts[0], counts[1], counts[2], counts[3],
+                  counts[4], out_dir.c_str());
     }
     if (!preview_dir.empty()) {
-      const std::vector<std::string> files = raillomer::sim::writePreview(scenario, preview_dir);
-      std::printf("simulate %s: preview %zu plots -> %s\n", scenario.name.c_str(), files.size(),
+      std::vector<std::string> files = raillomer::sim::writePreview(scenario, preview_dir);
+      std::vector<std::string> notes;
+      const std::vector<std::string> sensor_files = raillomer::sim::writeSensorPreview(scenario, preview_dir, &notes);
+      files.insert(files.end(), sensor_files.begin(), sensor_files.end());
+      for (const std::string& n : notes) std::printf("simulate %s: note: %s\n", scenario.name.c_str(), n.c_str());
+      std::printf("simulate %s: preview %zu images -> %s\n", scenario.name.c_str(), files.size(),
                   preview_dir.c_str());
     }
   } catch (const raillomer::sim::ConfigError& e) {
@@ -128,6 +154,7 @@ int runSimulate(int argc, char** argv) {
 }
 
 const raillomer::cli::CommandRegistration kRegistration(
-    {"simulate", "generate a simulated railway dataset (IMU, odometer, GNSS, ground truth)", &runSimulate});
+    {"simulate", "generate a simulated railway dataset (IMU, odometer, GNSS, LiDAR, camera, ground truth)",
+     &runSimulate});
 
 }  // namespace

@@ -48,17 +48,22 @@ std::string findInPath(const std::string& program) {
   return "";
 }
 
-std::vector<std::string> writePreview(const Scenario& scenario, const std::string& dir_name) {
+std::string preparePreview(const std::string& dir_name) {
   const std::string gnuplot = findInPath("gnuplot");
   if (gnuplot.empty()) {
     throw std::runtime_error(
         "--preview needs gnuplot, which is not in PATH: install it (Debian: apt-get install gnuplot-nox) "
         "or leave out --preview");
   }
-  const fs::path dir(dir_name);
   std::error_code ec;
-  fs::create_directories(dir, ec);
+  fs::create_directories(dir_name, ec);
   if (ec) throw std::runtime_error(dir_name + ": cannot create the preview folder: " + ec.message());
+  return gnuplot;
+}
+
+std::vector<std::string> writePreview(const Scenario& scenario, const std::string& dir_name) {
+  const std::string gnuplot = preparePreview(dir_name);
+  const fs::path dir(dir_name);
 
   // Sensor error series from one full run (ground truth, odometer and GNSS diagnostics).
   SimulatedStream stream(scenario);

@@ -1,5 +1,6 @@
 #include "raillomer/sim/scenario.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -249,6 +250,37 @@ RunConfig readRun(const YamlMap& m, const TrackConfig& track) {
   return r;
 }
 
+SceneConfig readScene(const YamlMap& m) {
+  SceneConfig c;
+  c.line_class = m.getEnum("line_class", {"high_speed", "general"}) == "high_speed"
+                     ? SceneConfig::LineClass::kHighSpeed
+                     : SceneConfig::LineClass::kGeneral;
+  c.sleeper_spacing_m = m.getDouble("sleeper_spacing_m", 0.4, 1.0, "metres between sleeper centres");
+  c.mast_spacing_m = m.getDouble("mast_spacing_m", 10.0, 200.0, "metres between catenary masts");
+  c.contact_wire_height_m = m.getDouble("contact_wire_height_m", 4.5, 7.0, "metres above top of rail");
+  const YamlMap t = m.getMap("tunnel");
+  c.tunnel_clear_area_m2 = t.getDouble("clear_area_m2", 25.0, 200.0, "square metres of clear cross-section");
+  c.tunnel_bracket_spacing_m = t.getDouble("bracket_spacing_m", 0.3, 50.0, "metres between cable brackets");
+  c.tunnel_lamp_spacing_m = t.getDouble("lamp_spacing_m", 2.0, 500.0, "metres between lamps");
+  t.finish();
+  const YamlMap s = m.getMap("stations");
+  c.station_half_length_m = s.getDouble("half_length_m", 20.0, 2000.0, "metres either side of the station");
+  c.platform_height_m = s.getDouble("platform_height_m", 0.2, 1.5, "metres above top of rail");
+  c.platform_offset_m = s.getDouble("platform_offset_m", 1.5, 3.0, "metres from the centreline to the edge");
+  c.turnout_offset_m = s.getDouble("turnout_offset_m", 0.0, 2000.0, "metres from the station to the turnout toe");
+  s.finish();
+  const YamlMap cl = m.getMap("clutter");
+  c.town_radius_m = cl.getDouble("town_radius_m", 0.0, 1e5, "metres of chainage around a station");
+  c.clutter_town_per_100m = cl.getDouble("town_per_100m", 0.0, 100.0, "objects per 100 m per side");
+  c.clutter_country_per_100m = cl.getDouble("country_per_100m", 0.0, 100.0, "objects per 100 m per side");
+  c.clutter_min_offset_m = cl.getDouble("min_offset_m", 4.0, 500.0, "metres from the centreline");
+  c.clutter_max_offset_m =
+      cl.getDouble("max_offset_m", c.clutter_min_offset_m, 500.0, "metres from the centreline, >= min_offset_m");
+  cl.finish();
+  m.finish();
+  return c;
+}
+
 }  // namespace
 
 RigConfig loadRig(const std::string& file) {
@@ -314,6 +346,49 @@ RigConfig loadRig(const std::string& file) {
   rig.gnss.portal_outlier_probability = portal.getDouble("outlier_probability", 0.0, 1.0, "per fix");
   portal.finish();
   g.finish();
+
+  const YamlMap l = root.getMap("lidar");
+  rig.lidar.rate_hz = l.getDouble("rate_hz", 1.0, 50.0, "frames per second");
+  checkDivides(l, "rate_hz", rig.imu.rate_hz, rig.lidar.rate_hz);
+  rig.lidar.points_per_second = l.getDouble("points_per_second", 1000.0, 5e6, "point slots per second");
+  rig.lidar.fov_horizontal_deg = l.getDouble("fov_horizontal_deg", 1.0, 180.0, "degrees");
+  rig.lidar.fov_vertical_deg = l.getDouble("fov_vertical_deg", 1.0, 90.0, "degrees");
+  rig.lidar.range_noise_m = l.getDouble("range_noise_m", 0.0, 1.0, "metres, 1-sigma");
+  rig.lidar.angular_noise_deg = l.getDouble("angular_noise_deg", 0.0, 1.0, "degrees, 1-sigma per axis");
+  rig.lidar.min_range_m = l.getDouble("min_range_m", 0.0, 10.0, "metres");
+  rig.lidar.max_range_10pct_m = l.getDouble("max_range_10pct_m", 1.0, 1000.0, "metres at 10 % reflectivity");
+  rig.lidar.max_range_cap_m =
+      l.getDouble("max_range_cap_m", rig.lidar.min_range_m, 2000.0, "metres, >= min_range_m");
+  l.finish();
+
+  const YamlMap c = root.getMap("camera");
+  rig.camera.rate_hz = c.getDouble("rate_hz", 1.0, 60.0, "frames per second");
+  checkDivides(c, "rate_hz", rig.imu.rate_hz, rig.camera.rate_hz);
+  CameraIntrinsics& in = rig.camera.intrinsics;
+  in.width = c.getInt("width_px", 16, 8192, "pixels");
+  in.height = c.getInt("height_px", 16, 8192, "pixels");
+  in.fx = c.getDouble("fx_px", 1.0, 1e5, "pixels");
+  in.fy = c.getDouble("fy_px", 1.0, 1e5, "pixels");
+  in.cx = c.getDouble("cx_px", 0.0, in.width, "pixels, inside the image");
+  in.cy = c.getDouble("cy_px", 0.0, in.height, "pixels, inside the image");
+  const YamlValue dist = c.get("distortion_k1_k2_p1_p2");
+  const std::vector<YamlValue> dv = dist.asSequence();
+  if (dv.size() != 4) dist.fail("4 radial-tangential coefficients [k1, k2, p1, p2] (OpenCV order)");
+  in.k1 = dv[0].asDouble(-2.0, 2.0, "k1");
+  in.k2 = dv[1].asDouble(-2.0, 2.0, "k2");
+  in.p1 = dv[2].asDouble(-0.1, 0.1, "p1");
+  in.p2 = dv[3].asDouble(-0.1, 0.1, "p2");
+  rig.camera.exposure_s = c.getDouble("exposure_day_s", 1e-5, 0.1, "seconds");
+  rig.camera.night_exposure_s = c.getDouble("exposure_night_s", 1e-5, 0.1, "seconds");
+  if (1.0 / rig.camera.rate_hz < std::max(rig.camera.exposure_s, rig.camera.night_exposure_s))
+    c.get("rate_hz").fail("a frame period longer than the exposure times");
+  rig.camera.motion_blur = c.getBool("motion_blur");
+  rig.camera.blur_samples = c.getInt("blur_samples", 1, 64, "renders averaged over the exposure");
+  rig.camera.noise_sigma_day = c.getDouble("noise_sigma_day", 0.0, 64.0, "gray levels, 1-sigma");
+  rig.camera.noise_sigma_night = c.getDouble("noise_sigma_night", 0.0, 64.0, "gray levels, 1-sigma");
+  rig.camera.headlight_range_m = c.getDouble("headlight_range_m", 1.0, 1000.0, "metres");
+  rig.camera.max_render_range_m = c.getDouble("max_render_range_m", 10.0, 5000.0, "metres");
+  c.finish();
   root.finish();
   return rig;
 }
@@ -366,10 +441,13 @@ Scenario loadScenario(const std::string& file) {
                      std::to_string(track.length()) + " m long");
     }
   }
+  sc.scene = readScene(root.getMap("scene"));
   const YamlMap streams = root.getMap("streams");
   sc.imu_timing = readTiming(streams.getMap("imu"));
   sc.odometer_timing = readTiming(streams.getMap("odometer"));
   sc.gnss_timing = readTiming(streams.getMap("gnss"));
+  sc.lidar_timing = readTiming(streams.getMap("lidar"));
+  sc.camera_timing = readTiming(streams.getMap("camera"));
   streams.finish();
   root.finish();
   return sc;

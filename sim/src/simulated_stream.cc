@@ -9,8 +9,11 @@ constexpr double kPi = 3.14159265358979323846;
 // Random-stream ids (random.h): one per process so that each is independent of the others.
 enum StreamId : std::uint64_t {
   kImuNoise = 1, kTruth = 2, kOdoNoise = 3, kSlip = 4, kGnssError = 5, kGnssEvents = 6,
-  kImuDrop = 7, kOdoDrop = 8, kGnssDrop = 9,
+  kImuDrop = 7, kOdoDrop = 8, kGnssDrop = 9, kScene = 10, kLidar = 11, kCamera = 12, kLidarDrop = 13,
+  kCameraDrop = 14,
 };
+// Stream priority for equal stamps: IMU, odometer, GNSS, LiDAR, camera.
+enum Order : int { kOrderImu = 0, kOrderOdo = 1, kOrderGnss = 2, kOrderLidar = 3, kOrderCamera = 4 };
 // Share of the outlier magnitude that goes into the vertical (multipath mostly shifts the
 // horizontal solution; the vertical is shifted up to this fraction of it, either sign).
 constexpr double kOutlierVerticalShare = 0.5;
@@ -78,7 +81,7 @@ bool SimulatedStream::Dropouts::dropped(double t) {
   return t >= gap_begin;
 }
 
-SimulatedStream::SimulatedStream(const Scenario& scenario)
+SimulatedStream::SimulatedStream(const Scenario& scenario, SensorSelection sensors)
     : scenario_(scenario),
       calibration_(scenario.calibration()),
       world_(std::make_unique<World>(scenario_)),
@@ -91,7 +94,9 @@ SimulatedStream::SimulatedStream(const Scenario& scenario)
       gnss_event_rng_(streamSeed(scenario.seed, kGnssEvents)),
       imu_drop_(scenario_.imu_timing, streamSeed(scenario.seed, kImuDrop)),
       odo_drop_(scenario_.odometer_timing, streamSeed(scenario.seed, kOdoDrop)),
-      gnss_drop_(scenario_.gnss_timing, streamSeed(scenario.seed, kGnssDrop)) {
+      gnss_drop_(scenario_.gnss_timing, streamSeed(scenario.seed, kGnssDrop)),
+      lidar_drop_(scenario_.lidar_timing, streamSeed(scenario.seed, kLidarDrop)),
+      camera_drop_(scenario_.camera_timing, streamSeed(scenario.seed, kCameraDrop)) {
   const RigConfig& rig = scenario_.rig;
   tick_count_ = sim::imuTickCount(scenario_, world_->profile());
   odo_every_ = static_cast<int>(std::lround(rig.imu.rate_hz / rig.odometer.rate_hz));
@@ -101,6 +106,19 @@ SimulatedStream::SimulatedStream(const Scenario& scenario)
   imu_accel_sigma_ = rig.imu.accel_noise_density * std::sqrt(rig.imu.rate_hz);
   min_offset_ = std::min({scenario_.imu_timing.clock_offset_s, scenario_.odometer_timing.clock_offset_s,
                           scenario_.gnss_timing.clock_offset_s});
+  if (sensors.lidar || sensors.camera) {
+    scene_ = std::make_unique<Scene>(world_->track(), scenario_.scene, streamSeed(scenario.seed, kScene));
+  }
+  if (sensors.lidar) {
+    lidar_ = std::make_unique<LidarModel>(rig.lidar, streamSeed(scenario.seed, kLidar));
+    lidar_every_ = static_cast<std::size_t>(std::lround(rig.imu.rate_hz / rig.lidar.rate_hz));
+    min_offset_ = std::min(min_offset_, scenario_.lidar_timing.clock_offset_s);
+  }
+  if (sensors.camera) {
+    camera_ = std::make_unique<CameraModel>(rig.camera, streamSeed(scenario.seed, kCamera));
+    camera_every_ = static_cast<std::size_t>(std::lround(rig.imu.rate_hz / rig.camera.rate_hz));
+    min_offset_ = std::min(min_offset_, scenario_.camera_timing.clock_offset_s);
+  }
   gnss_phi_ = std::exp(-1.0 / (rig.gnss.rate_hz * rig.gnss.correlation_time_s));
   gnss_error_ = Eigen::Vector3d(gnss_error_rng_.normal(rig.gnss.horizontal_sigma_m),
                                 gnss_error_rng_.normal(rig.gnss.horizontal_sigma_m),
@@ -110,7 +128,8 @@ SimulatedStream::SimulatedStream(const Scenario& scenario)
 SimulatedStream::~SimulatedStream() = default;
 
 void SimulatedStream::push(double stamp, int order, io::SensorMessage m) {
-  queue_.push(Pending{stamp, order, sequence_++, std::move(m)});
+  queue_.push_back(Pending{stamp, order, sequence_++, std::move(m)});
+  std::push_heap(queue_.begin(), queue_.end(), Later{});
   max_pending_ = std::max(max_pending_, queue_.size());
 }
 
@@ -120,9 +139,10 @@ std::optional<io::SensorMessage> SimulatedStream::next() {
     if (!queue_.empty()) {
       // Every message still to be generated has a stamp >= (next tick time) + min offset.
       const bool done = next_tick_ >= tick_count_;
-      if (done || queue_.top().stamp < static_cast<double>(next_tick_) * period + min_offset_) {
-        io::SensorMessage m = queue_.top().message;
-        queue_.pop();
+      if (done || queue_.front().stamp < static_cast<double>(next_tick_) * period + min_offset_) {
+        std::pop_heap(queue_.begin(), queue_.end(), Later{});
+        io::SensorMessage m = std::move(queue_.back().message);
+        queue_.pop_back();
         return m;
       }
     }
@@ -142,11 +162,43 @@ void SimulatedStream::tick() {
   for (int i = 0; i < 3; ++i) imu.gyro_b[i] = st.omega_b[i] + truth_.gyroBias()[i] + imu_noise_rng_.normal(imu_gyro_sigma_);
   for (int i = 0; i < 3; ++i)
     imu.accel_b[i] = st.specific_force_b[i] + truth_.accelBias()[i] + imu_noise_rng_.normal(imu_accel_sigma_);
-  if (!imu_drop_.dropped(t)) push(imu.t, 0, imu);
+  if (!imu_drop_.dropped(t)) push(imu.t, kOrderImu, imu);
 
   if (k % static_cast<std::size_t>(odo_every_) == 0) odometer(st, t);
   if (k % static_cast<std::size_t>(gnss_every_) == 0) gnss(st, t);
+  if (lidar_every_ > 0 && k % lidar_every_ == 0) lidarFrame(t);
+  if (camera_every_ > 0 && k % camera_every_ == 0) cameraImage(t);
   truth_.step();
+}
+
+void SimulatedStream::lidarFrame(double t) {
+  const double frame_s = 1.0 / scenario_.rig.lidar.rate_hz;
+  // Only frames that end inside the run (1e-9: a frame ending exactly at the last tick counts).
+  if (t + frame_s > world_->profile().duration() + 1e-9) return;
+  if (lidar_drop_.dropped(t)) return;
+  const Trajectory& traj = world_->trajectory();
+  const Eigen::Isometry3d T_b_l = scenario_.rig.T_b_l;
+  const double s = world_->profile().chainage(t);
+  const SceneView view = scene_->view(s - kViewHalfLengthM, s + kViewHalfLengthM);
+  io::LidarFrame frame = lidar_->frame(t, view, [&](double tau) { return traj.imuPose(tau) * T_b_l; });
+  frame.t = t + scenario_.lidar_timing.clock_offset_s;
+  const double stamp = frame.t;
+  push(stamp, kOrderLidar, std::move(frame));
+}
+
+void SimulatedStream::cameraImage(double t) {
+  if (camera_drop_.dropped(t)) return;
+  const Trajectory& traj = world_->trajectory();
+  const Eigen::Isometry3d T_b_c = scenario_.rig.T_b_c;
+  const double s = world_->profile().chainage(t);
+  const SceneView view = scene_->view(s - kViewHalfLengthM, s + kViewHalfLengthM);
+  RenderConditions conditions;
+  conditions.night = scenario_.night;
+  conditions.in_tunnel = world_->track().inTunnel(s);
+  io::CameraImage image = camera_->render(t, conditions, view, [&](double tau) { return traj.imuPose(tau) * T_b_c; });
+  image.t = t + scenario_.camera_timing.clock_offset_s;
+  const double stamp = image.t;
+  push(stamp, kOrderCamera, std::move(image));
 }
 
 void SimulatedStream::odometer(const KinematicState& st, double t) {
@@ -186,7 +238,7 @@ void SimulatedStream::odometer(const KinematicState& st, double t) {
     io::OdometerSample o;
     o.t = t + scenario_.odometer_timing.clock_offset_s;
     o.speed = measured;
-    push(o.t, 1, o);
+    push(o.t, kOrderOdo, o);
   }
   if (odo_sink_) odo_sink_(OdometerDiagnostics{t, true_speed, c, e, emitted});
 }
@@ -234,7 +286,7 @@ void SimulatedStream::gnss(const KinematicState& st, double t) {
     fix.height_m = g.height_m;
     const double sh = report * cfg.horizontal_sigma_m, sv = report * cfg.vertical_sigma_m;
     fix.cov_enu = Eigen::Vector3d(sh * sh, sh * sh, sv * sv).asDiagonal();
-    push(fix.t, 2, fix);
+    push(fix.t, kOrderGnss, fix);
   }
   if (gnss_sink_) gnss_sink_(d);
 }

@@ -157,6 +157,61 @@ TEST_CASE("bad rig YAML names the rig file and line and key", "[sim]") {
   checkError(message, rig, line, "odometer.rate_hz", "Hz");
 }
 
+// Loads the rig file with one substitution applied; returns the error message ("" when it loads).
+std::string rigVariantError(const ScratchDir& dir, const std::string& from, const std::string& to, int* line,
+                            std::string* file) {
+  std::string text = readText((fs::path(defaultConfigDir()) / "rigs" / "sim-hq-longitudinal.yaml").string());
+  const std::size_t at = text.find(from);
+  REQUIRE(at != std::string::npos);
+  text.replace(at, from.size(), to);
+  *line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
+  *file = (dir.path / "rig.yaml").string();
+  std::ofstream(*file) << text;
+  try {
+    loadRig(*file);
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST_CASE("the rig's lidar and camera sections are strict and name the key", "[sim]") {
+  const ScratchDir dir("rig_sensors");
+  int line = 0;
+  std::string file;
+  // A LiDAR rate that does not divide the 400 Hz IMU rate: frames must start on IMU ticks.
+  std::string m = rigVariantError(dir, "  rate_hz: 10                    # frames", "  rate_hz: 7  # frames", &line, &file);
+  checkError(m, file, line, "lidar.rate_hz", "divides the IMU rate");
+  m = rigVariantError(dir, "  range_noise_m: 0.02", "  range_noise_m: -0.02", &line, &file);
+  checkError(m, file, line, "lidar.range_noise_m", "metres");
+  m = rigVariantError(dir, "  distortion_k1_k2_p1_p2: [-0.10, 0.02, 0.0, 0.0]", "  distortion_k1_k2_p1_p2: [-0.10, 0.02]",
+                      &line, &file);
+  checkError(m, file, line, "camera.distortion_k1_k2_p1_p2", "4 radial-tangential coefficients");
+  m = rigVariantError(dir, "  width_px: 640", "  width_px: 640\n  height: 3", &line, &file);
+  CHECK(m.find("camera.height") != std::string::npos);  // unknown key (the real one is height_px)
+  // The parsed values arrive in the model configs.
+  const RigConfig rig = loadRig((fs::path(defaultConfigDir()) / "rigs" / "sim-hq-longitudinal.yaml").string());
+  CHECK(rig.lidar.points_per_second == 240000.0);
+  CHECK(rig.lidar.fov_horizontal_deg == 81.7);
+  CHECK(rig.camera.intrinsics.width == 640);
+  CHECK(rig.camera.intrinsics.k1 == -0.10);
+}
+
+TEST_CASE("the scenario's scene section is strict and names the key", "[sim]") {
+  const ScratchDir dir("scene");
+  int line = 0;
+  std::string f = writeVariant(dir, "class", "line_class: general", "line_class: metro", "line_class", &line);
+  checkError(loadError(f), f, line, "scene.line_class", "high_speed");
+  f = writeVariant(dir, "wire", "contact_wire_height_m: 5.8", "contact_wire_height_m: 9.0", "contact_wire", &line);
+  checkError(loadError(f), f, line, "scene.contact_wire_height_m", "metres above top of rail");
+  f = writeVariant(dir, "clutter", "min_offset_m: 6, max_offset_m: 60", "min_offset_m: 6, max_offset_m: 3",
+                   "min_offset_m", &line);
+  checkError(loadError(f), f, line, "scene.clutter.max_offset_m", ">= min_offset_m");
+  const Scenario sc = test::loadPreset("sim-ch-tunnel");
+  CHECK(sc.scene.line_class == SceneConfig::LineClass::kHighSpeed);
+  CHECK(sc.scene.tunnel_clear_area_m2 == 90.0);
+}
+
 TEST_CASE("preset names resolve to the config folder and paths are kept", "[sim]") {
   const std::string p = resolveScenarioPath("sim-hq-long", "/cfg");
   CHECK(p == "/cfg/scenarios/sim-hq-long.yaml");

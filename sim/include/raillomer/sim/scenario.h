@@ -13,7 +13,10 @@
 
 #include "raillomer/io/calibration.h"
 #include "raillomer/io/geodesy.h"
+#include "raillomer/sim/camera_model.h"
 #include "raillomer/sim/config_error.h"
+#include "raillomer/sim/lidar_model.h"
+#include "raillomer/sim/scene.h"
 #include "raillomer/sim/speed_profile.h"
 #include "raillomer/sim/track.h"
 #include "raillomer/sim/trajectory.h"
@@ -85,6 +88,8 @@ struct RigConfig {
   ImuModelConfig imu;
   OdometerModelConfig odometer;
   GnssModelConfig gnss;
+  LidarModelConfig lidar;    // rig YAML `lidar:` (issue 5)
+  CameraModelConfig camera;  // rig YAML `camera:` (issue 5)
 };
 
 struct Scenario {
@@ -98,7 +103,8 @@ struct Scenario {
   RunConfig run;
   SuspensionConfig suspension;
   RigConfig rig;
-  StreamTiming imu_timing, odometer_timing, gnss_timing;
+  SceneConfig scene;  // scenario YAML `scene:` (issue 5)
+  StreamTiming imu_timing, odometer_timing, gnss_timing, lidar_timing, camera_timing;
 
   const WheelSlipConfig& slip() const { return winter ? rig.odometer.slip_winter : rig.odometer.slip_summer; }
   // The dataset's calibration.yaml content for this scenario.

@@ -14,6 +14,10 @@
 //  GNSS  antenna position (lever arm p_b_ant) + first-order Gauss-Markov error per axis,
 //        multipath outliers, no fix inside tunnels, degraded near portals; reported covariance
 //        from the nominal sigma, sometimes optimistic; output in WGS84 via io::LocalEnu.
+//  LiDAR (issue 5, on request) one frame per 1 / lidar.rate_hz, stamped at its start, cast into the
+//        Scene from the moving sensor (LidarModel); only frames that end inside the run.
+//  Camera (issue 5, on request) one image per 1 / camera.rate_hz at mid-exposure time, rendered
+//        from the same Scene (CameraModel); night from the scenario, tunnel lighting from the track.
 // Ground truth is the true state at every IMU tick (true time, before the clock offsets).
 #include <functional>
 #include <memory>
@@ -23,7 +27,10 @@
 
 #include "raillomer/io/geodesy.h"
 #include "raillomer/io/sensor_stream.h"
+#include "raillomer/sim/camera_model.h"
+#include "raillomer/sim/lidar_model.h"
 #include "raillomer/sim/random.h"
+#include "raillomer/sim/scene.h"
 #include "raillomer/sim/scenario.h"
 
 namespace raillomer::sim {
@@ -81,9 +88,16 @@ struct GnssDiagnostics {
   bool emitted = false;     // false in tunnels and dropouts
 };
 
+// Which of the expensive sensors a stream generates (IMU, odometer and GNSS always).
+struct SensorSelection {
+  bool lidar = false;
+  bool camera = false;
+  static SensorSelection all() { return {true, true}; }
+};
+
 class SimulatedStream : public io::SensorStream {
  public:
-  explicit SimulatedStream(const Scenario& scenario);
+  explicit SimulatedStream(const Scenario& scenario, SensorSelection sensors = {});
   ~SimulatedStream() override;
   SimulatedStream(const SimulatedStream&) = delete;  // holds references into its own members
   SimulatedStream& operator=(const SimulatedStream&) = delete;
@@ -100,6 +114,10 @@ class SimulatedStream : public io::SensorStream {
 
   const World& world() const { return *world_; }
   const Scenario& scenario() const { return scenario_; }
+  // The 3-D scene (built only when LiDAR or camera is selected, else null).
+  const Scene* scene() const { return scene_.get(); }
+  // Chainage interval a sensor frame at chainage s needs from the scene (m either side).
+  static constexpr double kViewHalfLengthM = 320.0;
   std::size_t imuTickCount() const { return tick_count_; }  // ticks in the whole run
   // Largest number of messages held back so far for the time-ordered merge: bounded by the spread
   // of the clock offsets times the total message rate, whatever the run length.
@@ -115,7 +133,7 @@ class SimulatedStream : public io::SensorStream {
   };
   struct Pending {
     double stamp;
-    int order;  // stream priority for equal stamps: IMU, odometer, GNSS
+    int order;  // stream priority for equal stamps: IMU, odometer, GNSS, LiDAR, camera
     std::uint64_t sequence;
     io::SensorMessage message;
   };
@@ -130,6 +148,8 @@ class SimulatedStream : public io::SensorStream {
   void push(double stamp, int order, io::SensorMessage m);
   void odometer(const KinematicState& st, double t);
   void gnss(const KinematicState& st, double t);
+  void lidarFrame(double t);
+  void cameraImage(double t);
 
   Scenario scenario_;
   io::Calibration calibration_;
@@ -137,13 +157,17 @@ class SimulatedStream : public io::SensorStream {
   io::LocalEnu enu_;
   TruthProcesses truth_;
   Random imu_noise_rng_, odo_noise_rng_, slip_rng_, gnss_error_rng_, gnss_event_rng_;
-  Dropouts imu_drop_, odo_drop_, gnss_drop_;
+  Dropouts imu_drop_, odo_drop_, gnss_drop_, lidar_drop_, camera_drop_;
+  std::unique_ptr<Scene> scene_;
+  std::unique_ptr<LidarModel> lidar_;
+  std::unique_ptr<CameraModel> camera_;
+  std::size_t lidar_every_ = 0, camera_every_ = 0;  // IMU ticks per frame (0: not generated)
   std::size_t tick_count_ = 0, next_tick_ = 0;
   int odo_every_ = 1, gnss_every_ = 1;
   double imu_gyro_sigma_, imu_accel_sigma_, min_offset_;
   std::uint64_t sequence_ = 0;
   std::size_t max_pending_ = 0;
-  std::priority_queue<Pending, std::vector<Pending>, Later> queue_;
+  std::vector<Pending> queue_;  // a heap ordered by Later (earliest on top): frames are moved out, not copied
   // Odometer slip burst state.
   double burst_begin_ = 0.0, burst_duration_ = 0.0, burst_magnitude_ = 0.0;
   // GNSS state.
