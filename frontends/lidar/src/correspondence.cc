@@ -1,0 +1,248 @@
+#include "raillomer/lidar/correspondence.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
+
+#include "raillomer/factors/lidar_edge.h"
+#include "raillomer/factors/lidar_plane.h"
+#include "raillomer/graph/errors.h"
+#include "raillomer/graph/factor.h"
+#include "raillomer/graph/noise_model.h"
+#include "raillomer/graph/robust_kernel.h"
+
+namespace raillomer::lidar {
+
+namespace {
+
+void requirePositive(double v, const char* key, const char* what) {
+  if (!(v > 0.0) || !std::isfinite(v)) {
+    throw ConfigError("CorrespondenceConfig", 0, key, what, std::to_string(v));
+  }
+}
+
+// Centroid and scatter (covariance) of the neighbours; eigen-decomposition, ascending order.
+struct Scatter {
+  Eigen::Vector3d centroid;
+  Eigen::Vector3d eigenvalues;   // ascending (Eigen's order)
+  Eigen::Matrix3d eigenvectors;  // columns
+};
+
+Scatter scatterOf(const MapNeighbor* nb, int count) {
+  Scatter s;
+  s.centroid.setZero();
+  for (int i = 0; i < count; ++i) s.centroid += nb[i].p_w;
+  s.centroid /= count;
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (int i = 0; i < count; ++i) {
+    const Eigen::Vector3d d = nb[i].p_w - s.centroid;
+    C += d * d.transpose();
+  }
+  C /= count;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+  es.computeDirect(C);
+  s.eigenvalues = es.eigenvalues().cwiseMax(0.0);
+  s.eigenvectors = es.eigenvectors();
+  return s;
+}
+
+bool tooFar(const MapNeighbor* nb, int count, const CorrespondenceConfig& config) {
+  const double max_sq = config.max_neighbor_distance_m * config.max_neighbor_distance_m;
+  for (int i = 0; i < count; ++i) {
+    if (nb[i].sq_dist_m2 > max_sq) return true;
+  }
+  return false;
+}
+
+int statusIndex(FitStatus s) { return static_cast<int>(s); }
+
+}  // namespace
+
+void validate(const CorrespondenceConfig& c) {
+  if (c.num_neighbors < 3 || c.num_neighbors > LocalMap::kMaxNeighbors) {
+    throw ConfigError("CorrespondenceConfig", 0, "num_neighbors",
+                      "an integer in [3, " + std::to_string(LocalMap::kMaxNeighbors) + "] (a plane needs 3 points)",
+                      std::to_string(c.num_neighbors));
+  }
+  requirePositive(c.max_neighbor_distance_m, "max_neighbor_distance_m", "a distance > 0 m");
+  if (!(c.edge_min_eigen_ratio > 1.0)) {
+    throw ConfigError("CorrespondenceConfig", 0, "edge_min_eigen_ratio", "a ratio > 1",
+                      std::to_string(c.edge_min_eigen_ratio));
+  }
+  if (!(c.plane_min_eigen_ratio > 1.0)) {
+    throw ConfigError("CorrespondenceConfig", 0, "plane_min_eigen_ratio", "a ratio > 1",
+                      std::to_string(c.plane_min_eigen_ratio));
+  }
+  requirePositive(c.edge_max_point_line_distance_m, "edge_max_point_line_distance_m", "a distance > 0 m");
+  requirePositive(c.edge_point_spacing_m, "edge_point_spacing_m", "a distance > 0 m");
+  requirePositive(c.plane_max_point_distance_m, "plane_max_point_distance_m", "a distance > 0 m");
+  requirePositive(c.plane_max_rms_distance_m, "plane_max_rms_distance_m", "a distance > 0 m");
+  requirePositive(c.plane_min_width_m, "plane_min_width_m", "a distance > 0 m");
+  requirePositive(c.edge_max_rms_distance_m, "edge_max_rms_distance_m", "a distance > 0 m");
+  requirePositive(c.edge_sigma_m, "edge_sigma_m", "a standard deviation > 0 m");
+  requirePositive(c.plane_sigma_m, "plane_sigma_m", "a standard deviation > 0 m");
+  if (c.robust_kernel != "huber" && c.robust_kernel != "cauchy" && c.robust_kernel != "none") {
+    throw ConfigError("CorrespondenceConfig", 0, "robust_kernel", "one of huber, cauchy, none", c.robust_kernel);
+  }
+  if (c.robust_kernel != "none") requirePositive(c.robust_scale_m, "robust_scale_m", "a residual scale > 0 m");
+}
+
+std::string fitStatusName(FitStatus status) {
+  switch (status) {
+    case FitStatus::Ok:
+      return "ok";
+    case FitStatus::TooFewPoints:
+      return "too_few_points";
+    case FitStatus::TooFar:
+      return "too_far";
+    case FitStatus::NotLinear:
+      return "not_linear";
+    case FitStatus::NotPlanar:
+      return "not_planar";
+    case FitStatus::TooThick:
+      return "too_thick";
+    case FitStatus::PointOffModel:
+      return "point_off_model";
+  }
+  return "unknown";
+}
+
+LineFit fitLine(const MapNeighbor* nb, int count, const CorrespondenceConfig& config) {
+  LineFit fit;
+  if (count < config.num_neighbors || count < 2) {
+    fit.status = FitStatus::TooFewPoints;
+    return fit;
+  }
+  if (tooFar(nb, count, config)) {
+    fit.status = FitStatus::TooFar;
+    return fit;
+  }
+  const Scatter s = scatterOf(nb, count);
+  fit.centroid_w = s.centroid;
+  fit.direction_w = s.eigenvectors.col(2).normalized();
+  fit.eigenvalues_m2 = Eigen::Vector3d(s.eigenvalues(2), s.eigenvalues(1), s.eigenvalues(0));
+  if (!(s.eigenvalues(2) > config.edge_min_eigen_ratio * s.eigenvalues(1))) {
+    fit.status = FitStatus::NotLinear;
+    return fit;
+  }
+  if (std::sqrt(s.eigenvalues(0) + s.eigenvalues(1)) > config.edge_max_rms_distance_m) {
+    fit.status = FitStatus::TooThick;
+    return fit;
+  }
+  for (int i = 0; i < count; ++i) {
+    const Eigen::Vector3d d = nb[i].p_w - s.centroid;
+    fit.max_point_distance_m = std::max(fit.max_point_distance_m, (d - d.dot(fit.direction_w) * fit.direction_w).norm());
+  }
+  fit.status = fit.max_point_distance_m <= config.edge_max_point_line_distance_m ? FitStatus::Ok
+                                                                                  : FitStatus::PointOffModel;
+  return fit;
+}
+
+PlaneFit fitPlane(const MapNeighbor* nb, int count, const CorrespondenceConfig& config) {
+  PlaneFit fit;
+  if (count < config.num_neighbors || count < 3) {
+    fit.status = FitStatus::TooFewPoints;
+    return fit;
+  }
+  if (tooFar(nb, count, config)) {
+    fit.status = FitStatus::TooFar;
+    return fit;
+  }
+  const Scatter s = scatterOf(nb, count);
+  fit.normal_w = s.eigenvectors.col(0).normalized();
+  fit.offset_w = -fit.normal_w.dot(s.centroid);
+  fit.eigenvalues_m2 = Eigen::Vector3d(s.eigenvalues(2), s.eigenvalues(1), s.eigenvalues(0));
+  if (!(s.eigenvalues(1) > config.plane_min_eigen_ratio * s.eigenvalues(0)) ||
+      std::sqrt(s.eigenvalues(1)) < config.plane_min_width_m) {
+    fit.status = FitStatus::NotPlanar;
+    return fit;
+  }
+  if (std::sqrt(s.eigenvalues(0)) > config.plane_max_rms_distance_m) {
+    fit.status = FitStatus::TooThick;
+    return fit;
+  }
+  for (int i = 0; i < count; ++i) {
+    fit.max_point_distance_m =
+        std::max(fit.max_point_distance_m, std::abs(fit.normal_w.dot(nb[i].p_w) + fit.offset_w));
+  }
+  fit.status =
+      fit.max_point_distance_m <= config.plane_max_point_distance_m ? FitStatus::Ok : FitStatus::PointOffModel;
+  return fit;
+}
+
+std::string CorrespondenceStats::summary() const {
+  std::ostringstream os;
+  os << "edges " << edge_accepted << "/" << edge_queries << " planes " << plane_accepted << "/" << plane_queries
+     << " (rejected edges:";
+  for (int i = 1; i < kNumFitStatus; ++i) os << " " << fitStatusName(static_cast<FitStatus>(i)) << "=" << edge_rejected[i];
+  os << "; planes:";
+  for (int i = 1; i < kNumFitStatus; ++i) os << " " << fitStatusName(static_cast<FitStatus>(i)) << "=" << plane_rejected[i];
+  os << ")";
+  return os.str();
+}
+
+Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen::Vector3d>& edges_l,
+                                    const std::vector<Eigen::Vector3d>& planes_l, const Eigen::Isometry3d& T_w_b,
+                                    const Eigen::Isometry3d& T_b_l, const CorrespondenceConfig& config) {
+  validate(config);
+  const Eigen::Isometry3d T_w_l = T_w_b * T_b_l;
+  const int k = config.num_neighbors;
+  MapNeighbor nb[LocalMap::kMaxNeighbors];
+  Correspondences out;
+  out.edges.reserve(edges_l.size());
+  out.planes.reserve(planes_l.size());
+  for (const Eigen::Vector3d& p_l : edges_l) {
+    ++out.stats.edge_queries;
+    const int n = map.kNearest(FeatureKind::Edge, T_w_l * p_l, k, nb);
+    const LineFit fit = fitLine(nb, n, config);
+    if (fit.status != FitStatus::Ok) {
+      ++out.stats.edge_rejected[statusIndex(fit.status)];
+      continue;
+    }
+    const double half = 0.5 * config.edge_point_spacing_m;
+    out.edges.push_back({p_l, fit.centroid_w - half * fit.direction_w, fit.centroid_w + half * fit.direction_w});
+    ++out.stats.edge_accepted;
+  }
+  for (const Eigen::Vector3d& p_l : planes_l) {
+    ++out.stats.plane_queries;
+    const int n = map.kNearest(FeatureKind::Plane, T_w_l * p_l, k, nb);
+    const PlaneFit fit = fitPlane(nb, n, config);
+    if (fit.status != FitStatus::Ok) {
+      ++out.stats.plane_rejected[statusIndex(fit.status)];
+      continue;
+    }
+    out.planes.push_back({p_l, fit.normal_w, fit.offset_w});
+    ++out.stats.plane_accepted;
+  }
+  return out;
+}
+
+std::vector<FactorPtr> makeLidarFactors(const Correspondences& c, Key pose_key, const Eigen::Isometry3d& T_b_l,
+                                        const CorrespondenceConfig& config) {
+  validate(config);
+  const NoiseModelPtr edge_noise = NoiseModel::isotropic(2, config.edge_sigma_m);
+  const NoiseModelPtr plane_noise = NoiseModel::isotropic(1, config.plane_sigma_m);
+  // The kernel acts on the whitened residual, so its scale is robust_scale_m in sigma units.
+  auto kernel = [&](double sigma_m) -> RobustKernelPtr {
+    if (config.robust_kernel == "huber") return RobustKernel::huber(config.robust_scale_m / sigma_m);
+    if (config.robust_kernel == "cauchy") return RobustKernel::cauchy(config.robust_scale_m / sigma_m);
+    return nullptr;
+  };
+  const RobustKernelPtr edge_robust = kernel(config.edge_sigma_m);
+  const RobustKernelPtr plane_robust = kernel(config.plane_sigma_m);
+  std::vector<FactorPtr> out;
+  out.reserve(c.edges.size() + c.planes.size());
+  for (const EdgeCorrespondence& e : c.edges) {
+    out.push_back(
+        std::make_shared<factors::LidarEdgeFactor>(pose_key, e.p_l, e.e1_w, e.e2_w, T_b_l, edge_noise, edge_robust));
+  }
+  for (const PlaneCorrespondence& p : c.planes) {
+    out.push_back(
+        std::make_shared<factors::LidarPlaneFactor>(pose_key, p.p_l, p.n_w, p.d_w, T_b_l, plane_noise, plane_robust));
+  }
+  return out;
+}
+
+}  // namespace raillomer::lidar

@@ -1,0 +1,196 @@
+// Degeneracy of the LiDAR-only information: plane features of a synthetic tunnel (smooth arch
+// and track bed) leave exactly the translation along its axis unconstrained; a box room
+// constrains all six directions; a bare cylinder seen from its axis also loses the roll about it.
+// Normals are fitted to the scan points around each feature (as a map would), not taken from
+// the scene, so the unconstrained eigenvalue is small, not exactly zero.
+#include <cmath>
+#include <cstdio>
+
+#include <Eigen/Eigenvalues>
+
+#include "raillomer/factors/lidar_plane.h"
+#include "raillomer/graph/errors.h"
+#include "raillomer/graph/noise_model.h"
+#include "raillomer/graph/values.h"
+#include "raillomer/lidar/degeneracy.h"
+#include "raillomer/lidar/features.h"
+#include "raillomer/lidar/preprocess.h"
+#include "synthetic_scans.h"
+#include "raillomer_catch.h"
+
+using namespace raillomer;
+using namespace raillomer::lidar;
+namespace lt = raillomer::lidar::test;
+
+namespace {
+
+struct PlaneObs {
+  Eigen::Vector3d p, n;
+};
+
+// Plane features of a static scan from the origin, each with the normal of the scan points
+// within 0.5 m (PCA; 0.5 m holds ~100 points at 10-20 m, enough for a 2 cm-noise normal).
+std::vector<PlaneObs> planeObservations(const lt::Scene& scene) {
+  lt::ScanConfig c;
+  c.range_noise_m = 0.02;
+  c.seed = 11;
+  const PreprocessedFrame pre =
+      preprocess(lt::scan(scene, lt::staticPose(Eigen::Isometry3d::Identity()), 0.0, c), PreprocessConfig{});
+  const FeatureSet f = extractFeatures(pre, lt::featureConfig());
+  std::vector<PlaneObs> out;
+  const double r2 = 0.5 * 0.5;
+  for (const auto& q : f.planes_l) {
+    const Eigen::Vector3d p = q.cast<double>();
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+    int n = 0;
+    for (const auto& s : pre.points) {
+      const Eigen::Vector3d x(s.x, s.y, s.z);
+      if ((x - p).squaredNorm() > r2) continue;
+      mean += x;
+      S += x * x.transpose();
+      ++n;
+    }
+    if (n < 10) continue;
+    mean /= n;
+    const Eigen::Matrix3d cov = S / n - mean * mean.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    out.push_back({p, es.eigenvectors().col(0)});
+  }
+  return out;
+}
+
+DegeneracyReport analyze(const std::vector<PlaneObs>& obs, const DegeneracyConfig& cfg, Matrix6d* H = nullptr) {
+  PoseInformation info;
+  for (const PlaneObs& o : obs) info.addPlanePoint(o.n, Eigen::Matrix3d::Identity(), o.p);
+  if (H) *H = info.matrix();
+  return analyzeDegeneracy(info.matrix(), cfg);
+}
+
+void print(const char* what, std::size_t n, const DegeneracyReport& r) {
+  char line[300];
+  std::snprintf(line, sizeof line, "%s: %zu plane features, eigenvalues %.3g %.3g %.3g %.3g %.3g %.3g, degenerate %d",
+                what, n, r.eigenvalues[0], r.eigenvalues[1], r.eigenvalues[2], r.eigenvalues[3], r.eigenvalues[4],
+                r.eigenvalues[5], r.num_degenerate);
+  WARN(line);
+  std::snprintf(line, sizeof line, "%s: relative eigenvalues %.2e %.2e %.2e %.2e %.2e %.2e", what,
+                r.relative_eigenvalues[0], r.relative_eigenvalues[1], r.relative_eigenvalues[2],
+                r.relative_eigenvalues[3], r.relative_eigenvalues[4], r.relative_eigenvalues[5]);
+  WARN(line);
+}
+
+Vector6d unit(int i) {
+  Vector6d e = Vector6d::Zero();
+  e[i] = 1.0;
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("tunnel features are degenerate along the axis and nowhere else", "[lidar][degeneracy]") {
+  const std::vector<PlaneObs> obs = planeObservations(lt::tunnel(true));
+  REQUIRE(obs.size() > 300u);
+  const DegeneracyConfig cfg;  // relative threshold 0.01, rotation length 10 m
+  const DegeneracyReport r = analyze(obs, cfg);
+  print("tunnel with track bed", obs.size(), r);
+  REQUIRE(r.num_degenerate == 1);
+  CHECK(r.degenerate[0]);
+  // The weakest direction is translation along the axis: |cos| to e_x above 0.99 (~8 deg).
+  CHECK(std::fabs(r.eigenvectors.col(0).dot(unit(0))) > 0.99);
+  // Nowhere else: the next direction is well above the threshold (it is constrained by the
+  // track bed or the walls: several % of the features), the axis an order of magnitude below.
+  CHECK(r.relative_eigenvalues[1] > 2 * cfg.min_relative_eigenvalue);
+  CHECK(r.relative_eigenvalues[0] < 0.2 * cfg.min_relative_eigenvalue);
+  CHECK(r.relative_eigenvalues[1] > 10 * r.relative_eigenvalues[0]);
+  // Motion along the track lies in the degenerate subspace; across it does not.
+  CHECK(r.degenerateFraction(unit(0)) > 0.99);
+  CHECK(r.degenerateFraction(unit(1)) < 0.1);
+  CHECK(r.degenerateFraction(unit(5)) < 0.1);
+  // Zhang's remapping removes the along-track part of an update and keeps the rest. Not
+  // exactly: the degenerate eigenvector is within ~2 deg of e_x but carries ~3 % of vertical
+  // translation and (scaled by l = 10 m) rotation, so an update across the track loses up to
+  // ~10 % of its norm; along the track it keeps < 5 %.
+  CHECK(r.projectUpdate(unit(0)).norm() < 0.05);
+  Vector6d dx;
+  dx << 0.0, 0.1, -0.05, 0.01, 0.02, -0.03;
+  CHECK((r.projectUpdate(dx) - dx).norm() < 0.1 * dx.norm());
+  const Vector6d once = r.projectUpdate(dx + 0.7 * unit(0));
+  CHECK((r.projectUpdate(once) - once).norm() < 1e-12);  // a projection: idempotent
+}
+
+TEST_CASE("a box room is not degenerate", "[lidar][degeneracy]") {
+  const std::vector<PlaneObs> obs = planeObservations(lt::boxRoom());
+  REQUIRE(obs.size() > 300u);
+  const DegeneracyConfig cfg;
+  const DegeneracyReport r = analyze(obs, cfg);
+  print("box room", obs.size(), r);
+  CHECK(r.num_degenerate == 0);
+  CHECK_FALSE(r.isDegenerate());
+  CHECK(r.relative_eigenvalues[0] > cfg.min_relative_eigenvalue);
+  CHECK((r.projection - Matrix6d::Identity()).norm() < 1e-9);
+  CHECK(std::isfinite(r.conditionNumber()));
+}
+
+TEST_CASE("a bare cylinder seen from its axis also leaves the roll about the axis weak", "[lidar][degeneracy]") {
+  const std::vector<PlaneObs> obs = planeObservations(lt::tunnel(false, 0.0));
+  REQUIRE(obs.size() > 300u);
+  Matrix6d H;
+  const DegeneracyReport r = analyze(obs, DegeneracyConfig{}, &H);
+  print("bare cylinder, sensor on axis", obs.size(), r);
+  CHECK(r.degenerate[0]);
+  CHECK(std::fabs(r.eigenvectors.col(0).dot(unit(0))) > 0.99);
+  // Roll about the axis moves every point along the wall (p x n has no axial part for a radial
+  // normal): its information is a small fraction of pitch's and yaw's (noise in the fitted
+  // normals is all that it sees). 0.05: an order of magnitude below what it is for pitch/yaw.
+  CHECK(H(3, 3) < 0.05 * std::min(H(4, 4), H(5, 5)));
+}
+
+TEST_CASE("information from LiDAR plane factors equals the accumulated plane rows", "[lidar][degeneracy]") {
+  const std::vector<PlaneObs> obs = planeObservations(lt::tunnel(true));
+  // A pose away from identity: the rows are [n^T, -n^T R [p_b]x] with p_b in B.
+  Eigen::Isometry3d T_w_b = Eigen::Isometry3d::Identity();
+  T_w_b.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, -0.1, 1.0).normalized()).toRotationMatrix();
+  T_w_b.translation() = Eigen::Vector3d(100.0, -20.0, 3.0);
+  Eigen::Isometry3d T_b_l = Eigen::Isometry3d::Identity();
+  T_b_l.translation() = Eigen::Vector3d(1.0, 0.0, 0.5);
+  Values values;
+  values.insertPose(X(0), T_w_b);
+  const double sigma = 0.05;
+  std::vector<FactorPtr> factors;
+  PoseInformation rows;
+  const Eigen::Isometry3d T_w_l = T_w_b * T_b_l;
+  for (const PlaneObs& o : obs) {
+    const Eigen::Vector3d n_w = T_w_l.linear() * o.n, p_w = T_w_l * o.p;
+    factors.push_back(std::make_shared<factors::LidarPlaneFactor>(X(0), o.p, n_w, -n_w.dot(p_w), T_b_l,
+                                                                  NoiseModel::isotropic(1, sigma)));
+    rows.addPlanePoint(n_w, T_w_b.linear(), T_b_l * o.p, 1.0 / (sigma * sigma));
+  }
+  PoseInformation from_factors;
+  CHECK(from_factors.addFactors(factors, X(0), values) == obs.size());
+  CHECK(from_factors.rows() == obs.size());
+  // Same sums in a different order: equal to double rounding relative to the largest entry.
+  CHECK((from_factors.matrix() - rows.matrix()).norm() < 1e-9 * rows.matrix().norm());
+  // The relative test is invariant to whitening and to the pose: the answer is the one of the
+  // unwhitened scan at identity, one direction along the (rotated) axis.
+  const DegeneracyConfig cfg;
+  const DegeneracyReport r = analyzeDegeneracy(from_factors.matrix(), cfg);
+  REQUIRE(r.num_degenerate == 1);
+  const Eigen::Vector3d axis_w = T_w_l.linear() * Eigen::Vector3d::UnitX();
+  CHECK(std::fabs(r.eigenvectors.col(0).head<3>().dot(axis_w)) > 0.99);
+}
+
+TEST_CASE("rotation length scale changes the units, not the degenerate direction", "[lidar][degeneracy]") {
+  const std::vector<PlaneObs> obs = planeObservations(lt::tunnel(true));
+  Matrix6d H;
+  analyze(obs, DegeneracyConfig{}, &H);
+  DegeneracyConfig cfg;
+  cfg.rotation_length_scale_m = 5.0;
+  const DegeneracyReport r = analyzeDegeneracy(H, cfg);
+  REQUIRE(r.num_degenerate == 1);
+  CHECK(std::fabs(r.eigenvectors.col(0).dot(unit(0))) > 0.99);
+  // The projection still removes the degenerate direction and keeps a well-constrained one.
+  CHECK(r.projectUpdate(unit(0)).norm() < 0.05);
+  CHECK((r.projectUpdate(unit(1)) - unit(1)).norm() < 0.05);
+  cfg.rotation_length_scale_m = 0.0;
+  CHECK_THROWS_AS(cfg.validate(), ConfigError);
+}

@@ -1,0 +1,184 @@
+// Feature extraction on Livox-like rosette scans of analytic scenes: edges lie on the scene's
+// creases and silhouettes, planes on its faces; occluded and grazing returns are never features;
+// the region caps bound the counts; the spatial alternative agrees.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "raillomer/graph/errors.h"
+#include "raillomer/lidar/features.h"
+#include "raillomer/lidar/preprocess.h"
+#include "synthetic_scans.h"
+#include "raillomer_catch.h"
+
+using namespace raillomer;
+using namespace raillomer::lidar;
+namespace lt = raillomer::lidar::test;
+
+namespace {
+
+// Box room of synthetic_scans.h, seen from the origin.
+const Eigen::Vector3d kLo(-6, -7, -2), kHi(24, 7, 4);
+
+// Distance to the nearest face, and to the nearest crease (two faces of different axes).
+void boxDistances(const Eigen::Vector3f& pf, double* to_face, double* to_crease) {
+  const Eigen::Vector3d p = pf.cast<double>();
+  Eigen::Vector3d d;  // per axis: distance to the nearer of its two faces
+  for (int a = 0; a < 3; ++a) d[a] = std::min(std::fabs(p[a] - kLo[a]), std::fabs(kHi[a] - p[a]));
+  std::sort(d.data(), d.data() + 3);
+  *to_face = d[0];
+  *to_crease = std::hypot(d[0], d[1]);
+}
+
+struct Fractions {
+  double planes_on_face = 0, edges_on_crease = 0;
+};
+
+Fractions boxFractions(const FeatureSet& f, double face_tol_m, double crease_tol_m) {
+  Fractions r;
+  for (const auto& p : f.planes_l) {
+    double face, crease;
+    boxDistances(p, &face, &crease);
+    r.planes_on_face += face < face_tol_m;
+  }
+  for (const auto& p : f.edges_l) {
+    double face, crease;
+    boxDistances(p, &face, &crease);
+    r.edges_on_crease += crease < crease_tol_m;
+  }
+  r.planes_on_face /= std::max<double>(1.0, double(f.planes_l.size()));
+  r.edges_on_crease /= std::max<double>(1.0, double(f.edges_l.size()));
+  return r;
+}
+
+PreprocessedFrame scanOf(const lt::Scene& scene, double noise_m, std::uint64_t seed = 3) {
+  lt::ScanConfig c;
+  c.range_noise_m = noise_m;
+  c.seed = seed;
+  return preprocess(lt::scan(scene, lt::staticPose(Eigen::Isometry3d::Identity()), 0.0, c), PreprocessConfig{});
+}
+
+void report(const char* what, const FeatureSet& f, const Fractions& fr) {
+  char line[400];
+  std::snprintf(line, sizeof line,
+                "%s: %zu pts, %zu segments, occluded %zu, grazing %zu, no-nbhd %zu; candidates edge %zu plane %zu; "
+                "selected edge %zu plane %zu; after voxel edge %zu plane %zu; planes on a face %.3f, edges on a "
+                "crease %.3f",
+                what, f.stats.input, f.stats.segments, f.stats.occluded, f.stats.grazing, f.stats.no_neighbourhood,
+                f.stats.edge_candidates, f.stats.plane_candidates, f.stats.edges_selected, f.stats.planes_selected,
+                f.edges_l.size(), f.planes_l.size(), fr.planes_on_face, fr.edges_on_crease);
+  WARN(line);
+}
+
+}  // namespace
+
+TEST_CASE("sequence features in a box room: edges on creases, planes on faces", "[lidar][features]") {
+  FeatureConfig cfg = lt::featureConfig();
+  for (double noise : {0.0, 0.02}) {
+    const FeatureSet f = extractFeatures(scanOf(lt::boxRoom(), noise), cfg);
+    const Fractions fr = boxFractions(f, 0.02 + 3 * noise, 0.3);
+    report(noise > 0 ? "box, 2 cm noise, sequence" : "box, no noise, sequence", f, fr);
+    CHECK(f.edges_l.size() > 20u);
+    CHECK(f.planes_l.size() > 200u);
+    CHECK(fr.planes_on_face > 0.95);
+    CHECK(fr.edges_on_crease > 0.9);
+  }
+}
+
+TEST_CASE("spatial features in a box room: planes on faces, edges within a patch radius of a crease", "[lidar][features]") {
+  FeatureConfig cfg = lt::featureConfig();
+  cfg.method = FeatureMethod::kSpatial;
+  const FeatureSet f = extractFeatures(scanOf(lt::boxRoom(), 0.02), cfg);
+  const Fractions fr = boxFractions(f, 0.08, 0.3);
+  report("box, 2 cm noise, spatial", f, fr);
+
+  CHECK(f.planes_l.size() > 200u);
+  CHECK(fr.planes_on_face > 0.95);  // as the sequence method: 0.02 m + 3 sigma
+  CHECK(f.edges_l.size() > 10u);
+  // A k-NN patch reaches a crease from up to its radius away (sparse far floor: elongated
+  // patches), so spatial edges are localized to spatial_max_radius_m, not to the 0.3 m of the
+  // sequence window: the sequence method localizes creases better (the reason it is default).
+  const Fractions loose = boxFractions(f, 0.08, cfg.spatial_max_radius_m);
+  CHECK(loose.edges_on_crease > 0.95);
+}
+
+TEST_CASE("a pole in front of a wall: edges on its silhouette, none in its shadow", "[lidar][features]") {
+  // Wall 30 m ahead, vertical pole (radius 0.15 m) 10 m ahead, 1 m to the left.
+  lt::Scene s;
+  s.parts.push_back(std::make_shared<lt::Plane>(Eigen::Vector3d::UnitX(), -30.0));
+  const Eigen::Vector3d axis_point(10.0, 1.0, 0.0);
+  s.parts.push_back(std::make_shared<lt::Cylinder>(axis_point, Eigen::Vector3d::UnitZ(), 0.15, false));
+  const PreprocessedFrame pre = scanOf(s, 0.02);
+  FeatureConfig cfg = lt::featureConfig();
+  const FeatureSet f = extractFeatures(pre, cfg);
+  report("pole before a wall, sequence", f, Fractions{});
+  CHECK(f.stats.occluded > 0u);
+  REQUIRE(f.edges_l.size() > 3u);
+  std::size_t on_pole = 0, on_wall = 0;
+  for (const auto& e : f.edges_l) {
+    const double radial = std::hypot(double(e.x()) - axis_point.x(), double(e.y()) - axis_point.y());
+    on_pole += radial < 0.15 + 0.1;  // voxel centroid of silhouette points: within a 0.2 m leaf
+    on_wall += std::fabs(double(e.x()) - 30.0) < 0.5;
+  }
+  CHECK(on_pole == f.edges_l.size());  // the wall is flat: its only "edges" would be the shadow
+  CHECK(on_wall == 0u);
+  // Without occlusion handling, the shadow's border on the wall would be a depth edge too:
+  // the near side is what the config switches.
+  cfg.depth_edges_are_edges = false;
+  CHECK(extractFeatures(pre, cfg).edges_l.size() < f.edges_l.size());
+}
+
+TEST_CASE("grazing returns are flagged on a far floor, not on a facing wall", "[lidar][features]") {
+  lt::Scene floor;
+  floor.parts.push_back(std::make_shared<lt::Plane>(Eigen::Vector3d::UnitZ(), 0.6));  // 0.6 m below
+  lt::Scene wall;
+  wall.parts.push_back(std::make_shared<lt::Plane>(Eigen::Vector3d::UnitX(), -15.0));
+  FeatureStats sf, sw;
+  FeatureConfig cfg = lt::featureConfig();
+  sequenceRoughness(scanOf(floor, 0.0), cfg, &sf);
+  sequenceRoughness(scanOf(wall, 0.0), cfg, &sw);
+  CHECK(sf.grazing > 100u);
+  CHECK(sw.grazing == 0u);
+}
+
+TEST_CASE("a dropped return splits the scan sequence", "[lidar][features]") {
+  lt::Scene wall;
+  wall.parts.push_back(std::make_shared<lt::Plane>(Eigen::Vector3d::UnitX(), -15.0));
+  lt::ScanConfig c;
+  io::LidarFrame frame = lt::scan(wall, lt::staticPose(Eigen::Isometry3d::Identity()), 0.0, c);
+  FeatureConfig cfg = lt::featureConfig();
+  FeatureStats before, after;
+  sequenceRoughness(preprocess(frame, PreprocessConfig{}), cfg, &before);
+  for (std::size_t k : {5000u, 12000u, 20000u}) frame.points[k].x = frame.points[k].y = frame.points[k].z = 0.f;
+  sequenceRoughness(preprocess(frame, PreprocessConfig{}), cfg, &after);
+  CHECK(after.segments == before.segments + 3);
+}
+
+TEST_CASE("region caps bound the feature counts and keep them spread", "[lidar][features]") {
+  FeatureConfig cfg = lt::featureConfig();
+  cfg.max_planes_per_region = 5;
+  cfg.max_edges_per_region = 1;
+  const FeatureSet f = extractFeatures(scanOf(lt::boxRoom(), 0.02), cfg);
+  const std::size_t cells = std::size_t(cfg.region_azimuth_bins * cfg.region_elevation_bins);
+  CHECK(f.stats.planes_selected <= 5 * cells);
+  CHECK(f.stats.edges_selected <= cells);
+  // Spread: the smoothest-first choice per cell gives planes in most cells (all 24 cells see a
+  // face of the room), not 120 planes on the front wall.
+  CHECK(f.stats.planes_selected >= 5 * cells * 3 / 4);
+  CHECK(f.stats.edges_selected > 0u);
+}
+
+TEST_CASE("feature config errors name the key", "[lidar][features]") {
+  FeatureConfig c;
+  c.plane_max_residual_m = 0.1;  // above the edge threshold
+  try {
+    c.validate("est.yaml", "lidar.features");
+    FAIL("expected ConfigError");
+  } catch (const ConfigError& e) {
+    CHECK(e.key() == "lidar.features.edge_min_residual_m");
+  }
+  c = lt::featureConfig();
+  c.max_half_window = 1;
+  CHECK_THROWS_AS(c.validate(), ConfigError);
+  CHECK_NOTHROW(lt::featureConfig().validate());
+}
