@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
+#include <mutex>
 
 namespace raillomer::sim {
 namespace {
@@ -128,6 +130,7 @@ SimulatedStream::SimulatedStream(const Scenario& scenario, SensorSelection senso
 SimulatedStream::~SimulatedStream() = default;
 
 void SimulatedStream::push(double stamp, int order, io::SensorMessage m) {
+  const std::lock_guard<std::mutex> lock(push_mutex_);
   queue_.push_back(Pending{stamp, order, sequence_++, std::move(m)});
   std::push_heap(queue_.begin(), queue_.end(), Later{});
   max_pending_ = std::max(max_pending_, queue_.size());
@@ -166,8 +169,20 @@ void SimulatedStream::tick() {
 
   if (k % static_cast<std::size_t>(odo_every_) == 0) odometer(st, t);
   if (k % static_cast<std::size_t>(gnss_every_) == 0) gnss(st, t);
-  if (lidar_every_ > 0 && k % lidar_every_ == 0) lidarFrame(t);
-  if (camera_every_ > 0 && k % camera_every_ == 0) cameraImage(t);
+  const bool lidar_due = lidar_every_ > 0 && k % lidar_every_ == 0;
+  const bool camera_due = camera_every_ > 0 && k % camera_every_ == 0;
+  if (lidar_due && camera_due) {
+    // Both models are independent and each is only partly parallel: render the image on its own
+    // thread while this one casts the LiDAR frame (same results as sequential: both are pure
+    // functions of the time and their seeds).
+    std::future<void> image = std::async(std::launch::async, [this, t] { cameraImage(t); });
+    lidarFrame(t);
+    image.get();
+  } else if (lidar_due) {
+    lidarFrame(t);
+  } else if (camera_due) {
+    cameraImage(t);
+  }
   truth_.step();
 }
 

@@ -21,6 +21,7 @@
 // Ground truth is the true state at every IMU tick (true time, before the clock offsets).
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <queue>
 #include <vector>
@@ -167,7 +168,8 @@ class SimulatedStream : public io::SensorStream {
   double imu_gyro_sigma_, imu_accel_sigma_, min_offset_;
   std::uint64_t sequence_ = 0;
   std::size_t max_pending_ = 0;
-  std::vector<Pending> queue_;  // a heap ordered by Later (earliest on top): frames are moved out, not copied
+  std::vector<Pending> queue_;
+  std::mutex push_mutex_;  // the camera image is pushed from its own thread  // a heap ordered by Later (earliest on top): frames are moved out, not copied
   // Odometer slip burst state.
   double burst_begin_ = 0.0, burst_duration_ = 0.0, burst_magnitude_ = 0.0;
   // GNSS state.
