@@ -43,8 +43,9 @@ build: configure
 test: build
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j$(JOBS)
 
+# OLIS (LiDAR + IMU + odometer + rail plane) on a 30 s built-in simulated run; prints the ATE.
 demo: build
-	$(BUILD_DIR)/examples/sliding_window_gnss
+	$(BUILD_DIR)/examples/raillomer run --config config/olis.yaml --sim sim-test-straight --out $(BUILD_DIR)/demo-olis
 
 bench: build
 	@for b in $(BUILD_DIR)/benchmarks/bench_*; do echo "== $$b"; $$b --benchmark_repetitions=10 --benchmark_report_aggregates_only=true; done

@@ -27,7 +27,8 @@ void usage(std::FILE* f) {
                "usage: raillomer evaluate EST GT [options]\n"
                "  EST, GT            trajectories: TUM 't x y z qx qy qz qw' (seconds), or EuRoC CSV\n"
                "                     (ns, quaternion w x y z) for files ending in .csv\n"
-               "  --align MODE       se3 (default), sim3 (also scale), or none\n"
+               "  --align MODE       se3 (default), sim3 (also scale), yaw (4-DoF: yaw + translation, for\n"
+               "                     estimators without absolute heading), or none\n"
                "  --max-dt S         largest |t_est - t_gt| of an associated pair, s (default %g)\n"
                "  --min-matches N    refuse to evaluate with fewer pairs (default %zu)\n"
                "  --rpe-delta M      RPE segment length, m (default %g; skipped with a note when the\n"
@@ -90,8 +91,8 @@ int runEvaluate(int argc, char** argv) {
       const char* v = value();
       if (!v) return 2;
       align = v;
-      if (align != "se3" && align != "sim3" && align != "none") {
-        std::fprintf(stderr, "evaluate: --align '%s'; expected se3, sim3 or none\n", v);
+      if (align != "se3" && align != "sim3" && align != "yaw" && align != "none") {
+        std::fprintf(stderr, "evaluate: --align '%s'; expected se3, sim3, yaw or none\n", v);
         return 2;
       }
     } else if (a == "--max-dt") {
@@ -138,7 +139,10 @@ int runEvaluate(int argc, char** argv) {
     usage(stderr);
     return 2;
   }
-  const AlignMode mode = align == "sim3" ? AlignMode::kSim3 : align == "none" ? AlignMode::kNone : AlignMode::kSE3;
+  const AlignMode mode = align == "sim3"  ? AlignMode::kSim3
+                         : align == "none" ? AlignMode::kNone
+                         : align == "yaw"  ? AlignMode::kYaw
+                                           : AlignMode::kSE3;
   try {
     const auto est = load(est_path, est_format, drop_duplicates);
     const auto gt = load(gt_path, gt_format, drop_duplicates);

@@ -68,6 +68,32 @@ TEST_CASE("Umeyama recovers a known SE(3) and Sim(3) exactly on noise-free point
   }
 }
 
+TEST_CASE("the 4-DoF alignment recovers yaw and translation, also on a straight line", "[eval]") {
+  std::mt19937_64 rng(33);
+  std::normal_distribution<double> g(0.0, 10.0);
+  std::uniform_real_distribution<double> u(-3.1, 3.1);
+  for (int trial = 0; trial < 20; ++trial) {
+    // A straight, slightly climbing line (SE(3) leaves the roll about it free; yaw is determined).
+    Eigen::Matrix3Xd src(3, 40);
+    const Eigen::Vector3d dir = Eigen::Vector3d(g(rng), g(rng), 0.1 * g(rng)).normalized();
+    for (int k = 0; k < 40; ++k) src.col(k) = (5.0 * k) * dir;
+    const double yaw = u(rng);
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Vector3d t(g(rng), g(rng), g(rng));
+    const Eigen::Matrix3Xd dst = (R * src).colwise() + t;
+    // Exact data, coordinates <= ~250 m: closed form exact to ~1e-13; 1e-9 bounds it.
+    const auto a = eval::umeyama(src, dst, eval::AlignMode::kYaw);
+    CHECK((a.R - R).cwiseAbs().maxCoeff() < 1e-9);
+    CHECK((a.t - t).cwiseAbs().maxCoeff() < 1e-9);
+    CHECK_FALSE(a.degenerate);
+    CHECK((a.R.col(2) - Eigen::Vector3d::UnitZ()).norm() < 1e-15);  // a rotation about z only
+  }
+  // Purely vertical motion has no horizontal spread: the yaw is undetermined.
+  Eigen::Matrix3Xd up(3, 5);
+  for (int k = 0; k < 5; ++k) up.col(k) = Eigen::Vector3d(0.0, 0.0, k);
+  CHECK(eval::umeyama(up, up, eval::AlignMode::kYaw).degenerate);
+}
+
 TEST_CASE("Umeyama never returns a reflection: det(R) = +1 and R is the best proper rotation", "[eval]") {
   std::mt19937_64 rng(32);
   std::normal_distribution<double> g(0.0, 1.0);

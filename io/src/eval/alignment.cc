@@ -1,6 +1,7 @@
 #include "raillomer/eval/alignment.h"
 
 #include <Eigen/SVD>
+#include <cmath>
 #include <stdexcept>
 
 namespace raillomer::eval {
@@ -21,6 +22,19 @@ Alignment umeyama(const Eigen::Matrix3Xd& src, const Eigen::Matrix3Xd& dst, Alig
   const Eigen::Vector3d mu_dst = dst.rowwise().mean();
   const Eigen::Matrix3Xd s = src.colwise() - mu_src;
   const Eigen::Matrix3Xd d = dst.colwise() - mu_dst;
+  if (mode == AlignMode::kYaw) {
+    // Minimize sum |d_i - Rz(theta) s_i|^2: only the horizontal components depend on theta.
+    double dot = 0.0, cross = 0.0, spread = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      dot += s(0, i) * d(0, i) + s(1, i) * d(1, i);
+      cross += s(0, i) * d(1, i) - s(1, i) * d(0, i);
+      spread += s(0, i) * s(0, i) + s(1, i) * s(1, i);
+    }
+    a.degenerate = !(std::hypot(dot, cross) > kRankTolerance * spread) || !(spread > 0.0);
+    a.R = Eigen::AngleAxisd(std::atan2(cross, dot), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    a.t = mu_dst - a.R * mu_src;
+    return a;
+  }
   const double var_src = s.squaredNorm() / static_cast<double>(n);  // sigma_x^2 (Umeyama eq. 36)
   const Eigen::Matrix3d sigma = d * s.transpose() / static_cast<double>(n);  // Sigma_xy (eq. 38)
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(sigma, Eigen::ComputeFullU | Eigen::ComputeFullV);

@@ -10,6 +10,10 @@ enum class AlignMode {
   kNone,  // identity
   kSE3,   // rotation + translation (scale fixed to 1)
   kSim3,  // rotation + translation + scale (monocular or unknown-scale estimates)
+  kYaw,   // rotation about the up axis (W z) + translation: 4 DoF, for estimators that see
+          // gravity (roll and pitch observable) but have no absolute heading or position
+          // (LiDAR/visual-inertial without GNSS). Well determined on a straight track, where the
+          // SE(3) rotation about the track direction is not.
 };
 
 struct Alignment {
@@ -25,7 +29,9 @@ struct Alignment {
 };
 
 // src and dst are 3xN with N >= 3 (throws std::invalid_argument otherwise). kNone returns the
-// identity. The reflection fix (det(U) det(V) < 0 -> flip the smallest singular direction)
+// identity. kYaw solves the planar (x, y) Procrustes problem in closed form (theta =
+// atan2(sum of cross terms, sum of dot terms) of the centred points) and the translation from the
+// centroids; degenerate when the horizontal spread vanishes. The reflection fix (det(U) det(V) < 0 -> flip the smallest singular direction)
 // guarantees det(R) = +1.
 Alignment umeyama(const Eigen::Matrix3Xd& src, const Eigen::Matrix3Xd& dst, AlignMode mode);
 

@@ -1,0 +1,172 @@
+# OLIS: the LiDAR-inertial-odometer subsystem of RailLoMer-V (paper Sec. III-IV), with the rail
+# plane factor and the odometer scale state. `raillomer run --config config/olis.yaml ...`.
+# Strict: every key is required and unknown keys are errors (file, line and key are named).
+# Sensor models (IMU densities, odometer noise and mounting, LiDAR extrinsic, gravity) come from
+# the data's calibration; this file holds the estimator's settings. Ablations:
+# olis_no_rail.yaml (use_rail_plane: false), olis_no_odom.yaml (use_odometer: false).
+name: olis
+use_odometer: true               # IMU/odometer preintegration (eq. 8-9 rows phi, c) + scale state c
+use_rail_plane: true             # rail-track plane factor between consecutive frames (eq. 13-15)
+progress_interval_s: 30          # a progress line every 30 s of data (0: none)
+
+window:
+  states: 8                      # N_K (eq. 4): one state per LiDAR frame (0.1 s) -> 0.8 s of window
+  solver:
+    linear_solver: DENSE_SCHUR   # ~8 x 16 tangent dims, no landmarks: dense is fastest
+    max_iterations: 4            # the new state starts at the registered pose: a few LM steps suffice
+    max_solve_time_s: 0.03       # wall-clock cap per window solve, s
+    threads: 2                   # the machine's cores
+
+imu_odometer:
+  imu_noise_scale: 2.0           # x calibration densities: vibration of the car body on jointed rail
+  odom_speed_noise_scale: 2.0    # x calibration (sigma / sqrt(rate)): quantization, wheel vibration
+  odom_lateral_noise_density_mps_rthz: 0.02   # non-holonomic slack: sway of the body on its springs
+  odom_vertical_noise_density_mps_rthz: 0.02  # bounce (4 mm at ~1-2 Hz: ~0.03 m/s peak)
+  odom_scale_random_walk_floor_rts: 1.0e-4    # scale c drift when the calibration states none
+
+init:
+  duration_s: 2.0                # IMU + odometer span for gravity: the body bounce/sway velocity
+                                 # (~2 cm/s) at the two ends enters as dv / duration
+  speed_average_s: 0.1           # odometer speed averaged at each end (10 samples at 100 Hz)
+  stationary_speed_mps: 0.05     # below this all along: standing, gyro bias = mean gyro
+  prior_sigma:
+    position_m: 0.001            # gauge: W's origin is the first state
+    yaw_deg: 0.01                # gauge: W's heading is the first state's
+    tilt_deg: 0.3                # gravity direction from 1 s of data (bias 100 ug ~ 0.006 deg; margin)
+    velocity_mps: 0.1            # from the averaged odometer speed
+    velocity_no_odometer_mps: 2.0  # static / low-dynamics assumption without odometer
+    accel_bias_mps2: 0.002       # 2x the MTi-class turn-on spread (100 ug): b_a trades with tilt
+                                 # (0.01 m/s^2 = 0.06 deg), so a loose prior lets the start tilt the map
+    gyro_bias_radps: 0.0005      # ~100 deg/h: MTi-class turn-on spread (20 deg/h) with margin
+    odom_scale: 0.05             # wheel wear / diameter: a few percent
+
+keyframes:
+  min_translation_m: 1.0         # new map keyframe after 1 m of travel ...
+  min_rotation_deg: 2.0          # ... or 2 deg of turn since the last one
+
+map:
+  local_map:
+    max_keyframes: 15            # features of the last 15 keyframes (~15 m of track) for matching
+    index: rebuilt_tree          # fastest queries (lidar/local_map.h, benchmark)
+    leaf_max_size: 10            # nanoflann leaf size
+  output_leaf_m: 0.2             # voxel of the output PCD map
+  flush_distance_m: 300          # voxels > 300 m behind the newest keyframe go to disk (bounded memory)
+  point_stride: 1                # every deskewed point of a keyframe enters the voxel map
+
+lidar:
+  preprocess:
+    min_range_m: 1.0             # paper IV-B: near returns have large axial range error
+    max_range_m: 200.0           # beyond, few returns and large footprint
+    intensity_filter: false
+    min_intensity: 0
+    max_intensity: 255
+  deskew:
+    max_extrapolation_s: 0.02    # 8 IMU periods at 400 Hz of slack at the frame ends
+    rotation_only: false         # full 6-DoF deskew (3 m of travel per frame at 30 m/s)
+  features:
+    method: sequence             # scan order per emitter line plays LOAM's ring (10x faster than spatial)
+    min_half_span_m: 0.3          # curvature neighbourhood half span (lidar/features.h)
+    min_half_window: 3
+    max_half_window: 15
+    interleaved_lines: 6         # lasers fired in turn (Horizon, simulator)
+    slot_rate_hz: 240000         # point slot from its time (missed slots are dropped)
+    max_slot_gap: 1
+    max_neighbour_angle_deg: 1.0
+    range_jump_ratio: 0.1
+    grazing_spacing_ratio: 5.0
+    depth_edges_are_edges: true
+    edge_min_residual_m: 0.06
+    plane_max_residual_m: 0.03
+    spatial_neighbours: 20
+    spatial_max_radius_m: 1.0
+    region_azimuth_bins: 8
+    region_elevation_bins: 3
+    max_edges_per_region: 40
+    max_planes_per_region: 200
+    edge_leaf_m: 0.3
+    plane_leaf_m: 0.6            # coarse: caps matching cost at 24k points per frame
+  registration:
+    correspondence:
+      num_neighbors: 5           # paper: the 5 nearest points
+      max_neighbor_distance_m: 1.0
+      edge_min_eigen_ratio: 3.0
+      edge_max_point_line_distance_m: 0.2
+      edge_max_rms_distance_m: 0.05
+      edge_point_spacing_m: 1.0
+      plane_max_point_distance_m: 0.2
+      plane_min_eigen_ratio: 3.0
+      plane_max_rms_distance_m: 0.05
+      plane_min_width_m: 0.05
+      edge_sigma_m: 0.05         # 2 cm range noise + surface departure over 1 m
+      plane_sigma_m: 0.05
+      robust_kernel: huber
+      robust_scale_m: 0.1
+    max_outer_iterations: 6      # from the IMU/odometer prediction (cm off) few rounds are needed
+    solver_iterations: 4
+    converged_translation_m: 0.002
+    converged_rotation_rad: 3.0e-5
+    min_correspondences: 30
+    threads: 1
+  window_factors: points         # points: edge/plane factors in the window (registration prior when
+                                 # degenerate) | registration_prior: one pose prior per frame
+  registration_information_scale: 0.1  # the registration's J^T J assumes independent points: scaled down
+  max_correction_m: 0.1          # registration gate vs the IMU/odometer prediction (good to cm per frame)
+  max_correction_deg: 0.5
+  max_edge_factors: 40           # LiDAR factors per frame kept in the window (evenly subsampled)
+  max_plane_factors: 120
+  degeneracy:                    # lidar/degeneracy.h (Zhang et al. 2016), on the registration information
+    min_relative_eigenvalue: 0.01  # < 1 % of the features' information faces the direction
+    min_eigenvalue: 0            # absolute test off
+    rotation_length_scale_m: 10  # rotation rows compared at a 10 m lever (typical feature range)
+
+rail:
+  sigma_scale: 2.0               # x the detection's suggested sigma (suspension roll, irregularities)
+  huber_scale: 3.0               # whitened residual beyond 3 sigma is down-weighted
+  track_mountings:               # nominal T_track_l per rig (the simulator gives it directly)
+    sim-hq-longitudinal: {translation_m: [3.4, 0.0, 1.7], rpy_deg: [0.0, 0.0, 0.0]}
+    sim-ch-lateral: {translation_m: [0.8, 1.2, 1.9], rpy_deg: [0.0, 0.0, 0.0]}
+  extractor:                     # rail/rail_extractor.h (values and reasons there)
+    rail_head_distance_m: 1.5
+    rail_height_m: 0.176
+    bed_x_min_m: 1.0
+    bed_x_max_m: 45.0
+    bed_half_width_m: 1.8
+    bed_level_half_width_m: 1.3
+    bed_z_min_m: -0.6
+    bed_z_max_m: 0.6
+    min_bed_points: 200
+    slice_length_m: 0.5
+    min_slice_bed_points: 6
+    band_inner_m: 0.25
+    band_outer_m: 1.25
+    min_rail_height_m: 0.10
+    max_rail_height_m: 0.26
+    head_band_m: 0.04
+    seed_length_m: 5.0
+    min_seed_candidates: 8
+    min_seed_span_m: 3.0
+    line_inlier_m: 0.05
+    min_sample_separation_m: 1.0
+    max_line_yaw_rad: 0.26
+    grow_distance_m: 0.07
+    head_top_band_m: 0.025
+    grow_step_m: 1.0
+    max_grow_gap_m: 6.0
+    max_line_length_m: 12.9
+    trim_below_sigma: 1.5
+    trim_iterations: 0
+    ransac_iterations: 120
+    plane_outward_margin_m: -1.0
+    min_common_length_m: 3.0
+    min_plane_rail_points: 8
+    plane_inlier_m: 0.025
+    min_rail_inliers: 15
+    gauge_tolerance_m: 0.03
+    max_line_angle_rad: 0.02
+    max_plane_tilt_rad: 0.05
+    max_height_error_m: 0.10
+    max_plane_rms_m: 0.015
+    min_plane_inlier_fraction: 0.8
+    sigma_angle_floor_rad: 0.002
+    sigma_offset_floor_m: 0.01
+    seed: 1

@@ -1,0 +1,155 @@
+#pragma once
+// OLIS: the LiDAR-inertial-odometer subsystem of RailLoMer-V (paper Sec. III-IV; issue 7), a
+// streaming sliding-window estimator. Feed it the time-ordered messages of a SensorStream
+// (dataset reader or simulator) with process(); call finish() at the end.
+//
+// States. One state per LiDAR frame at the frame's END time t1 = frame.t + duration (the time
+// the deskewed points are expressed at): X(k) = T_w_b, V(k) = v_w, B(k) = [b_a, b_g] and, with
+// the odometer, C(k) = the odometer scale c (paper eq. 1, 6). The window holds
+// config.window_states states (eq. 4, N_K); when full, the oldest is marginalized (Schur
+// complement, graph/marginalization.h) into a prior on the rest. Departure from the paper: every
+// frame is a window state (the paper's window is over keyframes); keyframes here select what
+// enters the LiDAR local map and the output map. With 0.1 s frames the window spans
+// window_states / 10 s, and every frame's IMU/odometer interval stays short (0.1 s), which keeps
+// the first-order bias correction of the preintegration exact to far below the noise.
+//
+// Per frame (time of each stage in OlisFrameTiming):
+//  1. preprocessing: IMU (+ odometer speeds, linearly interpolated to the IMU times) are
+//     preintegrated from the previous state to t1, splitting the IMU samples at t1 by linear
+//     interpolation (factors::PreintegratedImuOdom, eq. 5-9). The new state is predicted from
+//     the previous estimate. The frame is cleaned (lidar::preprocess) and deskewed to t1 with
+//     the 6-DoF motion over the frame from the gyroscope and the odometer speed (lidar::deskew;
+//     without odometer: the IMU-propagated velocity).
+//  2. features: edge and plane features (lidar::extractFeatures; voxel down-sampled inside).
+//  3. matching: scan-to-map registration from the prediction (lidar::registerScanToMap, pose
+//     only), gated (a correction from the prediction beyond lidar.max_correction_m / _deg is
+//     rejected: no LiDAR information that frame). Degeneracy: the registration information's eigen-directions with eigenvalue below
+//     config.lidar.degeneracy_min_eigenvalue keep the IMU/odometer prediction (the registered
+//     correction is projected out of them: the "lean on the odometer" of the paper's tunnel
+//     discussion). Then the correspondences at that pose become LidarEdgeFactor /
+//     LidarPlaneFactor on X(k) (map points fixed; capped in number, taken evenly).
+//  4. rail: the rail-track plane of this frame (rail::RailExtractor) and of the previous frame,
+//     when both are found, give a RailPlaneFactor(X(k-1), X(k)) (eq. 13-15) with the detections'
+//     suggested sigmas combined and scaled (config.rail.sigma_scale), Huber-robust.
+//  5. optimization: the window (Ceres, config.solver: few iterations, a time cap).
+//  6. marginalization of the oldest state when the window is full; its estimate then is final.
+// Keyframes: when the optimized pose moved > keyframes.min_translation_m or turned >
+// keyframes.min_rotation_deg since the last keyframe, the frame's features enter the local map
+// (in W at the optimized pose); the local map keeps the last map.local_map.max_keyframes
+// keyframes (bounded). The keyframe's deskewed points enter the output voxel map when the
+// keyframe leaves the window (at its final estimate); see olis_map.h for the memory bound.
+//
+// Initialization (olis_initializer.h): the first state is at the end of the first LiDAR frame
+// that has init.duration_s of IMU (and odometer) data before it; earlier frames are skipped
+// (counted). Roll/pitch and velocity come from the odometer-aided gravity estimate; yaw and
+// position are 0 (W is the first state's level frame). Priors from config.init.
+//
+// Streams: IMU and odometer samples must come in non-decreasing time; a LiDAR frame is buffered
+// until the IMU (and odometer) data reach its end. GNSS fixes and camera images are ignored
+// (OLIS uses neither), and counted.
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "raillomer/io/calibration.h"
+#include "raillomer/io/messages.h"
+#include "raillomer/io/tum.h"
+#include "raillomer/pipeline/olis_config.h"
+#include "raillomer/pipeline/olis_initializer.h"
+
+namespace raillomer::pipeline {
+
+// What OLIS needs of the rig: the stream's calibration, and the nominal LiDAR pose over the
+// track plane for the rail extractor (T_track_l = T_v_b T_b_l; from the scenario in simulation,
+// from config.rail.track_mountings[calibration.rig_name] for a dataset).
+struct OlisRig {
+  io::Calibration calibration;
+  std::optional<Eigen::Isometry3d> T_track_l;
+};
+
+// Picks T_track_l for a rig name from the config table; nullopt when it is not listed.
+std::optional<Eigen::Isometry3d> trackMountingFor(const OlisConfig& config, const std::string& rig_name);
+
+// Wall-clock milliseconds of one frame, per stage (see the list above).
+struct OlisFrameTiming {
+  double t = 0.0;  // frame end time, s
+  double preprocessing_ms = 0.0;  // preintegration, prediction, preprocess, deskew
+  double features_ms = 0.0;
+  double matching_ms = 0.0;       // registration + correspondences/factors
+  double rail_ms = 0.0;
+  double optimization_ms = 0.0;
+  double marginalization_ms = 0.0;
+  double total_ms() const {
+    return preprocessing_ms + features_ms + matching_ms + rail_ms + optimization_ms + marginalization_ms;
+  }
+};
+
+struct OlisStateEstimate {
+  double t = 0.0;
+  Eigen::Isometry3d T_w_b = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d v_w = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
+  double odom_scale = 1.0;
+  bool keyframe = false;
+};
+
+struct OlisStats {
+  std::size_t imu_samples = 0, odometer_samples = 0, lidar_frames = 0, ignored_messages = 0;
+  std::size_t frames_before_init = 0;  // LiDAR frames skipped while the initializer waited for data
+  std::size_t states = 0, keyframes = 0;
+  std::size_t registration_ok = 0, registration_failed = 0;
+  std::size_t registration_rejected = 0;  // correction from the prediction beyond the gate
+  std::size_t degenerate_frames = 0;   // frames with at least one degenerate direction
+  std::size_t rail_found = 0, rail_factors = 0;
+  std::size_t lidar_factors = 0;       // edge + plane factors added to the window
+  std::size_t failed_solves = 0;
+  std::size_t input_points = 0, preprocessed_points = 0, edge_features = 0, plane_features = 0;
+  std::optional<GravityInitResult> init;
+  std::vector<OlisFrameTiming> timing;  // one per processed frame
+};
+
+class Olis {
+ public:
+  // Throws ConfigError / std::invalid_argument for an unusable configuration or rig (e.g. the
+  // rail plane on without a track mounting).
+  Olis(const OlisConfig& config, const OlisRig& rig);
+  ~Olis();
+  Olis(const Olis&) = delete;
+  Olis& operator=(const Olis&) = delete;
+
+  // One message of the stream. Throws std::runtime_error naming the time for out-of-order
+  // samples or a LiDAR frame the IMU/odometer data cannot cover.
+  void process(const io::SensorMessage& message);
+  // Flushes: frames still waiting for data are dropped (counted), the window's states become
+  // final, the remaining keyframes enter the output map.
+  void finish();
+
+  bool initialized() const;
+  // Final estimate of every state (marginalization order = time order), as T_w_b.
+  const std::vector<OlisStateEstimate>& states() const;
+  std::vector<io::StampedPose> trajectory() const;
+  // The newest state right after its own optimization (what a real-time user sees).
+  std::vector<io::StampedPose> onlineTrajectory() const;
+  const OlisStats& stats() const;
+
+  // Output map: writes the voxelised keyframe points (after finish()) as a binary PCD with
+  // fields x y z intensity (W). Returns the number of points written.
+  std::size_t writeMap(const std::string& path);
+  std::size_t mapVoxelsInMemory() const;
+
+  // Optional: a line of text after every progress_interval_s of data (progress on long runs).
+  void setProgressSink(std::function<void(const std::string&)> sink);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace raillomer::pipeline

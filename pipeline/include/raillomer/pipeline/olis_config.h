@@ -1,0 +1,131 @@
+#pragma once
+// Settings of the OLIS pipeline (LiDAR-inertial-odometer subsystem of RailLoMer-V, paper Sec.
+// III-IV; olis.h). Read from a strict YAML file (config/olis.yaml and its ablations
+// olis_no_rail.yaml, olis_no_odom.yaml): every key is required, unknown keys are errors, and
+// every error names the file, the line and the full key (raillomer::ConfigError). The front-end
+// sections map one to one onto the front ends' config structs (their field names are the keys).
+//
+// The sensor models (IMU noise densities, odometer noise and mounting, LiDAR extrinsic, gravity)
+// come from the data's calibration (io::Calibration of the stream); this file holds the
+// estimator's own settings and the factors' extra noise terms, with their units.
+#include <map>
+#include <string>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "raillomer/graph/solver_options.h"
+#include "raillomer/lidar/degeneracy.h"
+#include "raillomer/lidar/deskew.h"
+#include "raillomer/lidar/features.h"
+#include "raillomer/lidar/local_map.h"
+#include "raillomer/lidar/preprocess.h"
+#include "raillomer/lidar/registration.h"
+#include "raillomer/rail/rail_extractor.h"
+
+namespace raillomer::pipeline {
+
+struct OlisInitConfig {
+  // s. Span of IMU + odometer data the gravity estimate integrates before the first state
+  // (paper: initialization; the brief's 0.5-1 s). Longer averages the odometer noise at the ends.
+  double duration_s = 1.0;
+  // Odometer speeds at each end of the span are averaged over this window, s (odometer white
+  // noise and quantization average down by sqrt(samples)).
+  double speed_average_s = 0.1;
+  // |speed| below this over the whole span counts as standing still: the gyroscope bias is then
+  // the mean gyroscope reading, m/s.
+  double stationary_speed_mps = 0.05;
+  // Prior sigmas of the first state around the initializer's estimate (1 sigma per axis).
+  double position_sigma_m = 0.01;     // W's origin is the first state: a gauge prior
+  double yaw_sigma_deg = 0.1;         // yaw is free (W's x axis is set by the first state): gauge
+  double tilt_sigma_deg = 0.5;        // roll/pitch from the gravity estimate
+  double velocity_sigma_mps = 0.1;    // from the odometer speed (or 0 when assumed static)
+  double accel_bias_sigma_mps2 = 0.02;
+  double gyro_bias_sigma_radps = 0.001;
+  double odom_scale_sigma = 0.05;     // wheel wear: a few percent
+  // Velocity sigma when no odometer is used (static / low-dynamics start assumed), m/s.
+  double velocity_sigma_no_odometer_mps = 1.0;
+};
+
+struct OlisKeyframeConfig {
+  double min_translation_m = 1.0;   // a frame becomes a map keyframe after moving this far...
+  double min_rotation_deg = 5.0;    // ...or turning this much since the last keyframe
+};
+
+struct OlisMapConfig {
+  lidar::LocalMapConfig local_map;  // features of the last keyframes, for registration
+  double output_leaf_m = 0.2;       // voxel side of the output PCD map, m
+  // Voxels farther than this from the newest keyframe are flushed to disk (bounded memory on a
+  // 25 km run), m.
+  double flush_distance_m = 300.0;
+  // Every point of a keyframe or one in this many (count) into the output map (cost bound).
+  int point_stride = 1;
+};
+
+struct OlisLidarConfig {
+  lidar::PreprocessConfig preprocess;
+  lidar::MotionModelConfig deskew;
+  lidar::FeatureConfig features;
+  lidar::RegistrationConfig registration;  // includes the correspondence settings
+  // What the frame's LiDAR puts into the window. kPoints: the edge/plane factors at the
+  // registered pose (capped below), tightly coupled; in a degenerate frame the registration
+  // prior instead. kRegistrationPrior: always the registration as a pose prior on X(k)
+  // (whitened information of the registration, times registration_information_scale, along the
+  // non-degenerate directions only): one factor per frame instead of hundreds.
+  enum class WindowFactors { kPoints, kRegistrationPrior };
+  WindowFactors window_factors = WindowFactors::kPoints;
+  // The registration's J^T J treats hundreds of point residuals as independent; they are not
+  // (scan and map share the surface and its sampling), so the prior's information is scaled down.
+  double registration_information_scale = 0.1;
+  // Registration gate: the correction from the IMU/odometer prediction must stay below these
+  // (m, deg); over a 0.1 s frame the prediction is good to centimetres.
+  double max_correction_m = 0.1;
+  double max_correction_deg = 0.5;
+  // Caps of LiDAR factors per frame in the window (count; taken evenly from the accepted ones).
+  int max_edge_factors = 60;
+  int max_plane_factors = 200;
+  // Registration information eigen-directions below degeneracy.min_eigenvalue are degenerate:
+  // the pose keeps the IMU/odometer prediction along them (lidar/degeneracy.h).
+  lidar::DegeneracyConfig degeneracy;
+};
+
+struct OlisRailConfig {
+  rail::RailExtractorConfig extractor;  // T_track_l is set per rig (track_mountings, or the simulator)
+  // Nominal LiDAR mounting over the track plane (T_track_l) per rig name (io::Calibration::rig_name).
+  std::map<std::string, Eigen::Isometry3d> track_mountings;
+  // The factor's sigma is the detection's suggested sigma times this (>= 1 accounts for what
+  // one frame's fit does not see, count).
+  double sigma_scale = 1.0;
+  // Robust kernel scale on the whitened residual (Huber, dimensionless).
+  double huber_scale = 3.0;
+};
+
+struct OlisConfig {
+  std::string name;
+  std::string source_file;
+  bool use_odometer = true;
+  bool use_rail_plane = true;
+  int window_states = 10;  // N_K of eq. 4: states (one per LiDAR frame) in the window
+  SolverOptions solver;
+  // IMU densities from the calibration times this (count): vibration of a rail vehicle and
+  // sampling effects that the data sheet does not cover.
+  double imu_noise_scale = 1.0;
+  // Odometer: the forward speed density is the calibration's per-sample sigma / sqrt(rate)
+  // times this; the non-holonomic slack densities are set here (m/s/sqrt(Hz)).
+  double odom_speed_noise_scale = 1.0;
+  double odom_lateral_noise_density = 0.01;
+  double odom_vertical_noise_density = 0.01;
+  double odom_scale_random_walk = 1e-4;  // 1/sqrt(s), floor for the scale random walk
+  OlisInitConfig init;
+  OlisKeyframeConfig keyframes;
+  OlisMapConfig map;
+  OlisLidarConfig lidar;
+  OlisRailConfig rail;
+  // Print a progress line every this many seconds of data (0: none), s.
+  double progress_interval_s = 10.0;
+};
+
+// Reads and validates an OLIS configuration file (see config/olis.yaml for every key).
+OlisConfig loadOlisConfig(const std::string& path);
+
+}  // namespace raillomer::pipeline

@@ -1,0 +1,744 @@
+// OLIS streaming sliding-window estimator (olis.h).
+#include "raillomer/pipeline/olis.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Eigenvalues>
+
+#include "raillomer/factors/imu_odom_factor.h"
+#include "raillomer/factors/preintegrated_imu_odom.h"
+#include "raillomer/factors/rail_plane.h"
+#include "raillomer/graph/errors.h"
+#include "raillomer/graph/key.h"
+#include "raillomer/graph/linear_factor.h"
+#include "raillomer/graph/manifold.h"
+#include "raillomer/graph/noise_model.h"
+#include "raillomer/graph/robust_kernel.h"
+#include "raillomer/graph/sliding_window.h"
+#include "raillomer/graph/so3.h"
+#include "raillomer/graph/values.h"
+#include "raillomer/lidar/correspondence.h"
+#include "raillomer/lidar/degeneracy.h"
+#include "raillomer/lidar/deskew.h"
+#include "raillomer/lidar/features.h"
+#include "raillomer/lidar/local_map.h"
+#include "raillomer/lidar/preprocess.h"
+#include "raillomer/lidar/registration.h"
+#include "raillomer/pipeline/olis_map.h"
+#include "raillomer/rail/rail_extractor.h"
+
+namespace raillomer::pipeline {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using Vector6d = factors::PreintegratedImuOdom::Vector6d;
+
+// Two times closer than this are the same instant (1 ns: the resolution of the file formats).
+constexpr double kSameTimeS = 1e-9;
+constexpr double kDegToRad = M_PI / 180.0;
+
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+std::string timeString(double t) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6f", t);
+  return buf;
+}
+
+struct ImuOdoSample {
+  double t = 0.0;
+  Eigen::Vector3d acc_b = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_b = Eigen::Vector3d::Zero();
+  double speed = 0.0;
+};
+
+// A state of the window with what OLIS keeps beside the graph.
+struct StateInfo {
+  double t = 0.0;
+  bool keyframe = false;
+  // For the output map (keyframes only): deskewed points in L(t) and their intensities.
+  std::vector<Eigen::Vector3f> points_l;
+  std::vector<float> intensity;
+};
+
+}  // namespace
+
+std::optional<Eigen::Isometry3d> trackMountingFor(const OlisConfig& config, const std::string& rig_name) {
+  const auto it = config.rail.track_mountings.find(rig_name);
+  if (it == config.rail.track_mountings.end()) return std::nullopt;
+  return it->second;
+}
+
+struct Olis::Impl {
+  Impl(const OlisConfig& c, const OlisRig& r);
+
+  void process(const io::SensorMessage& m);
+  void tryProcessFrames();
+  bool frameReady(const io::LidarFrame& f) const;
+  bool initialize(const io::LidarFrame& f);
+  void processFrame(const io::LidarFrame& f);
+  void trimBuffers();
+  void finish();
+
+  // Sensor access.
+  double speedAt(double t) const;
+  ImuOdoSample sampleAt(double t) const;  // IMU (interpolated) + speed at t
+  std::vector<io::ImuSample> imuSpan(double t0, double t1) const;
+  std::vector<io::OdometerSample> odoSpan(double t0, double t1) const;
+
+  // LiDAR front end on one frame, deskewed to t1 with the given motion state.
+  struct LidarResult {
+    lidar::PreprocessedFrame deskewed;
+    std::vector<Eigen::Vector3d> edges_l, planes_l;
+    rail::RailDetection rail;
+    bool has_rail = false;
+  };
+  LidarResult frontEnd(const io::LidarFrame& f, const Eigen::Quaterniond& q_w_b0, const Eigen::Vector3d& v_w0,
+                       const Vector6d& bias, double scale, OlisFrameTiming* timing);
+
+  void addStateBlocks(std::uint64_t i, const Eigen::Isometry3d& T, const Eigen::Vector3d& v, const Vector6d& b,
+                      double c);
+  OlisStateEstimate readState(std::uint64_t i) const;
+  void keyframeAndMap(std::uint64_t k, const LidarResult& lr);
+  void marginalizeIfFull(OlisFrameTiming* timing);
+  void finalizeState(std::uint64_t id);
+  void progress(double t);
+
+  OlisConfig config;
+  OlisRig rig;
+  factors::ImuOdomParams params;
+  Eigen::Isometry3d T_b_l, T_b_o;
+  bool odo;
+  std::optional<rail::RailExtractor> rail_extractor;
+
+  std::deque<io::ImuSample> imu;
+  std::deque<io::OdometerSample> odom;
+  std::deque<io::LidarFrame> frames;
+
+  std::unique_ptr<SlidingWindow> window;
+  lidar::LocalMap local_map;
+  std::unique_ptr<VoxelMapWriter> map_writer;
+  std::map<std::uint64_t, StateInfo> info;
+  bool is_initialized = false;
+  std::uint64_t last_id = 0;
+  Eigen::Isometry3d last_keyframe_pose = Eigen::Isometry3d::Identity();
+  bool prev_rail_valid = false;
+  rail::RailDetection prev_rail;
+
+  std::vector<OlisStateEstimate> final_states;
+  std::vector<io::StampedPose> online;
+  OlisStats stats;
+  std::function<void(const std::string&)> progress_sink;
+  double next_progress_t = -1.0;
+  double distance_m = 0.0;
+  Eigen::Vector3d last_online_p = Eigen::Vector3d::Zero();
+  double last_imu_t = -HUGE_VAL, last_odo_t = -HUGE_VAL;
+  bool finished = false;
+};
+
+Olis::Impl::Impl(const OlisConfig& c, const OlisRig& r)
+    : config(c), rig(r), odo(c.use_odometer), local_map(c.map.local_map) {
+  const io::Calibration& cal = rig.calibration;
+  T_b_l = cal.T_b_l;
+  T_b_o = cal.T_b_o;
+  params.gravity_mps2 = cal.gravity;
+  params.accel_noise_density = cal.imu.accel_noise_density * c.imu_noise_scale;
+  params.gyro_noise_density = cal.imu.gyro_noise_density * c.imu_noise_scale;
+  params.accel_bias_random_walk = cal.imu.accel_bias_random_walk * c.imu_noise_scale;
+  params.gyro_bias_random_walk = cal.imu.gyro_bias_random_walk * c.imu_noise_scale;
+  if (!(params.accel_noise_density > 0.0) || !(params.gyro_noise_density > 0.0))
+    throw std::invalid_argument("Olis: the calibration's IMU noise densities must be > 0 (rig '" + cal.rig_name + "')");
+  params.use_odometer = odo;
+  params.R_b_o = T_b_o.rotation();
+  params.p_b_o = T_b_o.translation();
+  const double odo_rate = cal.odom_rate_hz > 0.0 ? cal.odom_rate_hz : 100.0;
+  params.odom_speed_noise_density =
+      std::max(cal.odom_speed_noise / std::sqrt(odo_rate), 1e-4) * c.odom_speed_noise_scale;
+  params.odom_lateral_noise_density = c.odom_lateral_noise_density;
+  params.odom_vertical_noise_density = c.odom_vertical_noise_density;
+  params.odom_scale_random_walk = std::max(cal.odom_scale_random_walk, c.odom_scale_random_walk);
+  params.reserve_samples = 128;
+
+  SlidingWindowOptions wopts;
+  wopts.max_keyframes = c.window_states;
+  wopts.solver = c.solver;
+  window = std::make_unique<SlidingWindow>(wopts);
+
+  if (c.use_rail_plane) {
+    if (!rig.T_track_l)
+      throw std::invalid_argument("Olis: use_rail_plane is on but the rig '" + cal.rig_name +
+                                  "' has no nominal LiDAR mounting over the track: add it under "
+                                  "rail.track_mountings in " + c.source_file);
+    rail::RailExtractorConfig rc = c.rail.extractor;
+    rc.T_track_l = *rig.T_track_l;
+    rail_extractor.emplace(rc);
+  }
+  const std::string temp = (std::filesystem::temp_directory_path() /
+                            ("raillomer_olis_map_" + std::to_string(reinterpret_cast<std::uintptr_t>(this)) + ".bin"))
+                               .string();
+  map_writer = std::make_unique<VoxelMapWriter>(c.map.output_leaf_m, c.map.flush_distance_m, temp);
+}
+
+void Olis::Impl::process(const io::SensorMessage& m) {
+  if (finished) throw std::logic_error("Olis::process after finish()");
+  if (const auto* s = std::get_if<io::ImuSample>(&m)) {
+    if (s->t < last_imu_t - kSameTimeS)
+      throw std::runtime_error("olis: IMU sample at t = " + timeString(s->t) + " s is older than the previous one (" +
+                               timeString(last_imu_t) + " s)");
+    if (s->t <= last_imu_t + kSameTimeS) return;  // duplicate time: the first sample is kept
+    last_imu_t = s->t;
+    imu.push_back(*s);
+    ++stats.imu_samples;
+  } else if (const auto* s = std::get_if<io::OdometerSample>(&m)) {
+    ++stats.odometer_samples;
+    if (!odo) return;
+    if (s->t < last_odo_t - kSameTimeS)
+      throw std::runtime_error("olis: odometer sample at t = " + timeString(s->t) + " s is older than the previous one");
+    if (s->t <= last_odo_t + kSameTimeS) return;
+    last_odo_t = s->t;
+    odom.push_back(*s);
+  } else if (const auto* f = std::get_if<io::LidarFrame>(&m)) {
+    ++stats.lidar_frames;
+    frames.push_back(*f);
+  } else {
+    ++stats.ignored_messages;
+    return;
+  }
+  tryProcessFrames();
+}
+
+bool Olis::Impl::frameReady(const io::LidarFrame& f) const {
+  const double t1 = f.t + f.duration_s;
+  const double margin = is_initialized ? 0.0 : 0.5 * config.init.speed_average_s;
+  if (imu.empty() || imu.back().t < t1 + margin - kSameTimeS) return false;
+  if (odo && (odom.empty() || odom.back().t < t1 + margin - kSameTimeS)) return false;
+  return true;
+}
+
+void Olis::Impl::tryProcessFrames() {
+  while (!frames.empty() && frameReady(frames.front())) {
+    const io::LidarFrame f = std::move(frames.front());
+    frames.pop_front();
+    if (!is_initialized) {
+      if (!initialize(f)) ++stats.frames_before_init;
+    } else {
+      const double t1 = f.t + f.duration_s;
+      if (t1 <= info.at(last_id).t + kSameTimeS) {  // a frame ending before the newest state
+        ++stats.frames_before_init;
+        continue;
+      }
+      processFrame(f);
+    }
+    trimBuffers();
+  }
+  if (!is_initialized) {
+    // Keep only what the initializer can still use (bounded while waiting for a frame).
+    const double keep = config.init.duration_s + config.init.speed_average_s + 1.0;
+    while (imu.size() > 2 && imu.back().t - imu.front().t > keep) imu.pop_front();
+    while (odom.size() > 2 && odom.back().t - odom.front().t > keep) odom.pop_front();
+  }
+}
+
+void Olis::Impl::trimBuffers() {
+  if (!is_initialized) return;
+  // Keep data from a little before the newest state (interpolation at its time and the next
+  // frame's deskew span, which starts at the frame start).
+  double t_keep = info.at(last_id).t;
+  if (!frames.empty()) t_keep = std::min(t_keep, frames.front().t);
+  t_keep -= 0.05;  // s: a few IMU periods and one odometer period before
+  while (imu.size() > 2 && imu[1].t < t_keep) imu.pop_front();
+  while (odom.size() > 2 && odom[1].t < t_keep) odom.pop_front();
+}
+
+double Olis::Impl::speedAt(double t) const {
+  if (!odo) return 0.0;
+  if (odom.empty() || t < odom.front().t - kSameTimeS || t > odom.back().t + kSameTimeS)
+    throw std::runtime_error("olis: no odometer speed at t = " + timeString(t) + " s (odometer buffer covers " +
+                             (odom.empty() ? std::string("nothing") :
+                              "[" + timeString(odom.front().t) + ", " + timeString(odom.back().t) + "] s") + ")");
+  auto it = std::lower_bound(odom.begin(), odom.end(), t,
+                             [](const io::OdometerSample& s, double x) { return s.t < x; });
+  if (it == odom.begin()) return it->speed;
+  if (it == odom.end()) return odom.back().speed;
+  const auto& b = *it;
+  const auto& a = *(it - 1);
+  return a.speed + (t - a.t) / (b.t - a.t) * (b.speed - a.speed);
+}
+
+ImuOdoSample Olis::Impl::sampleAt(double t) const {
+  if (imu.empty() || t < imu.front().t - kSameTimeS || t > imu.back().t + kSameTimeS)
+    throw std::runtime_error("olis: no IMU data at t = " + timeString(t) + " s (IMU buffer covers " +
+                             (imu.empty() ? std::string("nothing") :
+                              "[" + timeString(imu.front().t) + ", " + timeString(imu.back().t) + "] s") + ")");
+  auto it = std::lower_bound(imu.begin(), imu.end(), t, [](const io::ImuSample& s, double x) { return s.t < x; });
+  ImuOdoSample s;
+  s.t = t;
+  if (it == imu.end()) --it;
+  if (it == imu.begin() || std::abs(it->t - t) <= kSameTimeS) {
+    s.acc_b = it->accel_b;
+    s.gyro_b = it->gyro_b;
+  } else {
+    const auto& b = *it;
+    const auto& a = *(it - 1);
+    const double u = (t - a.t) / (b.t - a.t);
+    s.acc_b = a.accel_b + u * (b.accel_b - a.accel_b);
+    s.gyro_b = a.gyro_b + u * (b.gyro_b - a.gyro_b);
+  }
+  s.speed = speedAt(t);
+  return s;
+}
+
+std::vector<io::ImuSample> Olis::Impl::imuSpan(double t0, double t1) const {
+  // The samples inside [t0, t1] plus one on each side (the deskew model must cover the span).
+  std::vector<io::ImuSample> out;
+  for (size_t i = 0; i < imu.size(); ++i) {
+    const bool inside = imu[i].t >= t0 - kSameTimeS && imu[i].t <= t1 + kSameTimeS;
+    const bool before = i + 1 < imu.size() && imu[i].t < t0 && imu[i + 1].t >= t0 - kSameTimeS;
+    const bool after = i > 0 && imu[i].t > t1 && imu[i - 1].t <= t1 + kSameTimeS;
+    if (inside || before || after) out.push_back(imu[i]);
+  }
+  return out;
+}
+
+std::vector<io::OdometerSample> Olis::Impl::odoSpan(double t0, double t1) const {
+  std::vector<io::OdometerSample> out;
+  for (size_t i = 0; i < odom.size(); ++i) {
+    const bool inside = odom[i].t >= t0 && odom[i].t <= t1;
+    const bool before = i + 1 < odom.size() && odom[i].t < t0 && odom[i + 1].t >= t0;
+    const bool after = i > 0 && odom[i].t > t1 && odom[i - 1].t <= t1;
+    if (inside || before || after) out.push_back(odom[i]);
+  }
+  return out;
+}
+
+Olis::Impl::LidarResult Olis::Impl::frontEnd(const io::LidarFrame& f, const Eigen::Quaterniond& q_w_b0,
+                                             const Eigen::Vector3d& v_w0, const Vector6d& bias, double scale,
+                                             OlisFrameTiming* timing) {
+  LidarResult out;
+  const double t1 = f.t + f.duration_s;
+  auto t0 = Clock::now();
+  const std::vector<io::ImuSample> imu_span = imuSpan(f.t, t1);
+  std::vector<lidar::BodyMotionSample> body;
+  if (odo) {
+    body = lidar::bodySamplesFromImuOdometer(imu_span, odoSpan(f.t, t1), bias.tail<3>(), scale, T_b_o,
+                                             config.lidar.deskew.max_extrapolation_s);
+  } else {
+    body = lidar::bodySamplesFromImuVelocity(imu_span, bias.tail<3>(), bias.head<3>(), q_w_b0, v_w0,
+                                             params.gravity_mps2);
+  }
+  const lidar::MotionModel model(body, f.t, t1, T_b_l, config.lidar.deskew);
+  const lidar::PreprocessedFrame pre = lidar::preprocess(f, config.lidar.preprocess);
+  out.deskewed = lidar::deskew(pre, model);
+  stats.input_points += pre.stats.input;
+  stats.preprocessed_points += pre.stats.kept;
+  timing->preprocessing_ms += msSince(t0);
+
+  t0 = Clock::now();
+  const lidar::FeatureSet fs = lidar::extractFeatures(out.deskewed, config.lidar.features);
+  out.edges_l.reserve(fs.edges_l.size());
+  out.planes_l.reserve(fs.planes_l.size());
+  for (const auto& p : fs.edges_l) out.edges_l.push_back(p.cast<double>());
+  for (const auto& p : fs.planes_l) out.planes_l.push_back(p.cast<double>());
+  stats.edge_features += out.edges_l.size();
+  stats.plane_features += out.planes_l.size();
+  timing->features_ms += msSince(t0);
+
+  if (rail_extractor) {
+    t0 = Clock::now();
+    out.rail = rail_extractor->extract(out.deskewed.points);
+    out.has_rail = out.rail.found();
+    if (out.has_rail) ++stats.rail_found;
+    timing->rail_ms += msSince(t0);
+  }
+  return out;
+}
+
+void Olis::Impl::addStateBlocks(std::uint64_t i, const Eigen::Isometry3d& T, const Eigen::Vector3d& v,
+                                const Vector6d& b, double c) {
+  window->addVariable(X(i), poseToAmbient(T), manifolds::pose());
+  window->addVariable(V(i), v, manifolds::vector(3));
+  window->addVariable(B(i), b, manifolds::vector(6));
+  std::vector<Key> keys{X(i), V(i), B(i)};
+  if (odo) {
+    window->addVariable(C(i), Eigen::VectorXd::Constant(1, c), manifolds::vector(1));
+    keys.push_back(C(i));
+  }
+  window->addState(i, keys);
+}
+
+OlisStateEstimate Olis::Impl::readState(std::uint64_t i) const {
+  const Values& values = window->values();
+  OlisStateEstimate e;
+  e.t = info.at(i).t;
+  e.keyframe = info.at(i).keyframe;
+  e.T_w_b = values.pose(X(i));
+  e.v_w = values.vector(V(i));
+  const Eigen::VectorXd b = values.vector(B(i));
+  e.accel_bias = b.head<3>();
+  e.gyro_bias = b.tail<3>();
+  e.odom_scale = odo ? values.vector(C(i))[0] : 1.0;
+  return e;
+}
+
+bool Olis::Impl::initialize(const io::LidarFrame& f) {
+  const double t1 = f.t + f.duration_s;
+  const double need_from = t1 - config.init.duration_s - 0.5 * config.init.speed_average_s;
+  if (imu.empty() || imu.front().t > need_from + kSameTimeS) return false;
+  if (odo && (odom.empty() || odom.front().t > need_from + kSameTimeS)) return false;
+
+  GravityInitOptions go;
+  go.duration_s = config.init.duration_s;
+  go.speed_average_s = config.init.speed_average_s;
+  go.stationary_speed_mps = config.init.stationary_speed_mps;
+  go.use_odometer = odo;
+  go.gravity_mps2 = params.gravity_mps2;
+  go.R_b_o = params.R_b_o;
+  go.p_b_o = params.p_b_o;
+  const std::vector<io::ImuSample> iv(imu.begin(), imu.end());
+  const std::vector<io::OdometerSample> ov(odom.begin(), odom.end());
+  const GravityInitResult g = initializeGravity(iv, ov, t1, go);
+  stats.init = g;
+
+  Eigen::Isometry3d T0 = Eigen::Isometry3d::Identity();
+  T0.linear() = g.q_w_b.toRotationMatrix();
+  Vector6d b0;
+  b0 << Eigen::Vector3d::Zero(), g.gyro_bias;
+  const double c0 = 1.0;
+  // Deskew the first frame with the motion at its end (constant over 0.1 s: it is only the
+  // first map keyframe).
+  OlisFrameTiming timing;
+  timing.t = t1;
+  const Eigen::Vector3d v_w0 = g.v_w;
+  LidarResult lr = frontEnd(f, g.q_w_b, v_w0, b0, c0, &timing);
+
+  const std::uint64_t k = 0;
+  info[k].t = t1;
+  addStateBlocks(k, T0, g.v_w, b0, c0);
+  {
+    // Prior around the initializer's estimate. Rotation: tilt and yaw sigmas about W's axes
+    // (whitened J = diag(1/sigma) R_w_b for the right perturbation).
+    const auto& ic = config.init;
+    const int dim = odo ? 16 : 15;
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(dim, dim);
+    J.block<3, 3>(0, 0) = Eigen::Matrix3d::Identity() / ic.position_sigma_m;
+    const Eigen::Vector3d rot_sig(ic.tilt_sigma_deg * kDegToRad, ic.tilt_sigma_deg * kDegToRad,
+                                  ic.yaw_sigma_deg * kDegToRad);
+    J.block<3, 3>(3, 3) = rot_sig.cwiseInverse().asDiagonal() * T0.rotation();
+    const double vs = odo ? ic.velocity_sigma_mps : ic.velocity_sigma_no_odometer_mps;
+    J.block<3, 3>(6, 6) = Eigen::Matrix3d::Identity() / vs;
+    J.block<3, 3>(9, 9) = Eigen::Matrix3d::Identity() / ic.accel_bias_sigma_mps2;
+    J.block<3, 3>(12, 12) = Eigen::Matrix3d::Identity() / ic.gyro_bias_sigma_radps;
+    std::vector<Key> keys{X(k), V(k), B(k)};
+    std::vector<ManifoldPtr> mans{manifolds::pose(), manifolds::vector(3), manifolds::vector(6)};
+    std::vector<Eigen::VectorXd> x0{poseToAmbient(T0), g.v_w, b0};
+    if (odo) {
+      J(15, 15) = 1.0 / ic.odom_scale_sigma;
+      keys.push_back(C(k));
+      mans.push_back(manifolds::vector(1));
+      x0.push_back(Eigen::VectorXd::Constant(1, c0));
+    }
+    window->addFactor(std::make_shared<LinearFactor>("olis_initial_prior", keys, mans, x0, J,
+                                                     Eigen::VectorXd::Zero(dim), false));
+  }
+  is_initialized = true;
+  last_id = k;
+  ++stats.states;
+  online.push_back({t1, T0.translation(), g.q_w_b});
+  last_online_p = T0.translation();
+  // First keyframe.
+  info[k].keyframe = true;
+  keyframeAndMap(k, lr);
+  prev_rail_valid = lr.has_rail;
+  prev_rail = lr.rail;
+  stats.timing.push_back(timing);
+  next_progress_t = t1 + config.progress_interval_s;
+  return true;
+}
+
+void Olis::Impl::keyframeAndMap(std::uint64_t k, const LidarResult& lr) {
+  const Eigen::Isometry3d T_w_b = window->values().pose(X(k));
+  StateInfo& si = info.at(k);
+  if (k != 0) {
+    const Eigen::Isometry3d d = last_keyframe_pose.inverse() * T_w_b;
+    const double angle = Eigen::AngleAxisd(d.rotation()).angle();
+    si.keyframe = d.translation().norm() > config.keyframes.min_translation_m ||
+                  angle > config.keyframes.min_rotation_deg * kDegToRad;
+  }
+  if (!si.keyframe) return;
+  ++stats.keyframes;
+  last_keyframe_pose = T_w_b;
+  const Eigen::Isometry3d T_w_l = T_w_b * T_b_l;
+  std::vector<Eigen::Vector3d> ew, pw;
+  ew.reserve(lr.edges_l.size());
+  pw.reserve(lr.planes_l.size());
+  for (const auto& p : lr.edges_l) ew.push_back(T_w_l * p);
+  for (const auto& p : lr.planes_l) pw.push_back(T_w_l * p);
+  local_map.insertKeyframe(k, std::move(ew), std::move(pw));
+  const int stride = config.map.point_stride;
+  const auto& pts = lr.deskewed.points;
+  si.points_l.reserve(pts.size() / static_cast<size_t>(stride) + 1);
+  si.intensity.reserve(pts.size() / static_cast<size_t>(stride) + 1);
+  for (size_t i = 0; i < pts.size(); i += static_cast<size_t>(stride)) {
+    si.points_l.emplace_back(pts[i].x, pts[i].y, pts[i].z);
+    si.intensity.push_back(pts[i].intensity);
+  }
+}
+
+void Olis::Impl::processFrame(const io::LidarFrame& f) {
+  OlisFrameTiming timing;
+  const double t1 = f.t + f.duration_s;
+  timing.t = t1;
+  const std::uint64_t i = last_id;
+  const std::uint64_t k = i + 1;
+  auto t0 = Clock::now();
+
+  // 1. Preintegration from state i to t1 and the prediction.
+  const OlisStateEstimate ei = readState(i);
+  Vector6d b_i;
+  b_i << ei.accel_bias, ei.gyro_bias;
+  ImuOdoSample last = sampleAt(ei.t);
+  auto pre = std::make_shared<factors::PreintegratedImuOdom>(params, b_i, ei.odom_scale, last.acc_b, last.gyro_b,
+                                                             last.speed);
+  auto integrate = [&](const ImuOdoSample& s) {
+    const double dt = s.t - last.t;
+    if (dt <= kSameTimeS) return;
+    if (!pre->integrate(dt, s.acc_b, s.gyro_b, s.speed))
+      throw std::runtime_error("olis: non-finite IMU/odometer sample at t = " + timeString(s.t) + " s");
+    last = s;
+  };
+  for (const auto& s : imu) {
+    if (s.t <= ei.t + kSameTimeS) continue;
+    if (s.t >= t1 - kSameTimeS) break;
+    ImuOdoSample x;
+    x.t = s.t;
+    x.acc_b = s.accel_b;
+    x.gyro_b = s.gyro_b;
+    x.speed = speedAt(s.t);
+    integrate(x);
+  }
+  integrate(sampleAt(t1));
+  const Eigen::Vector3d g_w(0.0, 0.0, params.gravity_mps2);
+  const auto corr = pre->corrected(b_i);
+  const double dT = pre->deltaT();
+  const Eigen::Matrix3d R_i = ei.T_w_b.rotation();
+  Eigen::Isometry3d T_pred = Eigen::Isometry3d::Identity();
+  T_pred.translation() = ei.T_w_b.translation() + ei.v_w * dT - 0.5 * g_w * dT * dT + R_i * corr.alpha;
+  T_pred.linear() = (Eigen::Quaterniond(R_i) * corr.gamma).normalized().toRotationMatrix();
+  const Eigen::Vector3d v_pred = ei.v_w - g_w * dT + R_i * corr.beta;
+  timing.preprocessing_ms += msSince(t0);
+
+  // Motion at the frame start for the IMU-only deskew: the state i estimate (frames are
+  // contiguous, so the frame starts at state i's time).
+  const Eigen::Quaterniond q_i(R_i);
+  LidarResult lr = frontEnd(f, q_i, ei.v_w, b_i, ei.odom_scale, &timing);
+
+  // 3. Registration from the prediction, degeneracy-aware, then the window's LiDAR factors.
+  t0 = Clock::now();
+  Eigen::Isometry3d T_init = T_pred;
+  std::vector<FactorPtr> lidar_factors;
+  if (local_map.numKeyframes() > 0 && !lr.planes_l.empty()) {
+    const lidar::RegistrationResult reg = lidar::registerScanToMap(local_map, lr.edges_l, lr.planes_l, T_pred, T_b_l,
+                                                                   config.lidar.registration);
+    bool use_points = config.lidar.window_factors == OlisLidarConfig::WindowFactors::kPoints;
+    Eigen::Matrix<double, 6, 1> delta = Eigen::Matrix<double, 6, 1>::Zero();
+    bool accepted = reg.ok;
+    if (reg.ok) {
+      delta.head<3>() = reg.T_w_b.translation() - T_pred.translation();
+      delta.tail<3>() = so3::log<double>(Eigen::Matrix3d(T_pred.rotation().transpose() * reg.T_w_b.rotation()));
+      // Gate: over one 0.1 s frame the IMU/odometer prediction is good to centimetres; a larger
+      // LiDAR correction is a wrong registration (repetitive or ambiguous structure).
+      if (delta.head<3>().norm() > config.lidar.max_correction_m ||
+          delta.tail<3>().norm() > config.lidar.max_correction_deg * kDegToRad) {
+        accepted = false;
+        ++stats.registration_rejected;
+      }
+    }
+    if (accepted) {
+      ++stats.registration_ok;
+      const lidar::DegeneracyReport dr = lidar::analyzeDegeneracy(reg.information, config.lidar.degeneracy);
+      const bool degenerate = dr.isDegenerate();
+      delta = dr.projectUpdate(delta);
+      if (degenerate) ++stats.degenerate_frames;
+      T_init.translation() = T_pred.translation() + delta.head<3>();
+      T_init.linear() = T_pred.rotation() * so3::exp<double>(Eigen::Vector3d(delta.tail<3>()));
+      if (degenerate || !use_points) {
+        // The registration as a pose prior on X(k), only along its well-constrained directions:
+        // H_s = D^-1 H D^-1 in the tangent x_s = D x = [dp, l dtheta]; rows sqrt(lambda) u^T of
+        // its eigen-directions above the threshold, times D (so along the degenerate ones the
+        // LiDAR adds no information and the IMU/odometer decide).
+        const double l = config.lidar.degeneracy.rotation_length_scale_m;
+        Eigen::Matrix<double, 6, 1> dvec;
+        dvec << 1, 1, 1, l, l, l;
+        const Eigen::Matrix<double, 6, 6> Dinv = dvec.cwiseInverse().asDiagonal();
+        const Eigen::Matrix<double, 6, 6> Hs = Dinv * reg.information * Dinv;
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(Hs);
+        // The same two tests as lidar::analyzeDegeneracy: relative to the translation trace,
+        // and absolute (0 = off).
+        const double trace_tt = std::max(Hs.topLeftCorner<3, 3>().trace(), 1e-300);
+        std::vector<int> keep;
+        for (int d = 0; d < 6; ++d) {
+          const double lambda = es.eigenvalues()[d];
+          if (lambda / trace_tt >= config.lidar.degeneracy.min_relative_eigenvalue &&
+              lambda >= config.lidar.degeneracy.min_eigenvalue && lambda > 0.0)
+            keep.push_back(d);
+        }
+        if (!keep.empty()) {
+          Eigen::MatrixXd J(static_cast<Eigen::Index>(keep.size()), 6);
+          for (size_t r = 0; r < keep.size(); ++r)
+            J.row(static_cast<Eigen::Index>(r)) =
+                std::sqrt(es.eigenvalues()[keep[r]] * config.lidar.registration_information_scale) *
+                es.eigenvectors().col(keep[r]).transpose() * Eigen::Matrix<double, 6, 6>(dvec.asDiagonal());
+          lidar_factors.push_back(std::make_shared<LinearFactor>(
+              "lidar_registration_prior", std::vector<Key>{X(k)}, std::vector<ManifoldPtr>{manifolds::pose()},
+              std::vector<Eigen::VectorXd>{poseToAmbient(T_init)}, J, Eigen::VectorXd::Zero(J.rows()), false));
+        }
+        use_points = false;
+      }
+    } else {
+      if (!reg.ok) ++stats.registration_failed;
+      use_points = false;  // no LiDAR information this frame: the IMU/odometer carry it
+    }
+    if (use_points) {
+      lidar::Correspondences cs = lidar::findCorrespondences(local_map, lr.edges_l, lr.planes_l, T_init, T_b_l,
+                                                             config.lidar.registration.correspondence);
+      auto thin = [](auto& v, int cap) {
+        if (static_cast<int>(v.size()) <= cap) return;
+        std::remove_reference_t<decltype(v)> out;
+        out.reserve(static_cast<size_t>(cap));
+        const double step = static_cast<double>(v.size()) / cap;
+        for (int j = 0; j < cap; ++j) out.push_back(v[static_cast<size_t>(j * step)]);
+        v.swap(out);
+      };
+      thin(cs.edges, config.lidar.max_edge_factors);
+      thin(cs.planes, config.lidar.max_plane_factors);
+      lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, config.lidar.registration.correspondence);
+    }
+  } else {
+    ++stats.registration_failed;
+  }
+  timing.matching_ms += msSince(t0);
+
+  // New state and its factors.
+  info[k].t = t1;
+  addStateBlocks(k, T_init, v_pred, b_i, ei.odom_scale);
+  window->addFactor(std::make_shared<factors::ImuOdomFactor>(i, k, pre));
+  for (auto& fac : lidar_factors) window->addFactor(fac);
+  stats.lidar_factors += lidar_factors.size();
+  if (rail_extractor && lr.has_rail && prev_rail_valid) {
+    const double sa = config.rail.sigma_scale *
+                      std::sqrt(prev_rail.sigma_angle_rad * prev_rail.sigma_angle_rad +
+                                lr.rail.sigma_angle_rad * lr.rail.sigma_angle_rad);
+    const double so = config.rail.sigma_scale *
+                      std::sqrt(prev_rail.sigma_offset_m * prev_rail.sigma_offset_m +
+                                lr.rail.sigma_offset_m * lr.rail.sigma_offset_m);
+    window->addFactor(std::make_shared<factors::RailPlaneFactor>(
+        X(i), X(k), prev_rail.n_l, prev_rail.d_l, lr.rail.n_l, lr.rail.d_l, T_b_l,
+        NoiseModel::diagonal(Eigen::Vector3d(sa, sa, so)), RobustKernel::huber(config.rail.huber_scale)));
+    ++stats.rail_factors;
+  }
+  prev_rail_valid = lr.has_rail;
+  prev_rail = lr.rail;
+  last_id = k;
+  ++stats.states;
+
+  // 5. Window optimization.
+  t0 = Clock::now();
+  const SolveSummary s = window->optimize();
+  if (!s.usable) ++stats.failed_solves;
+  timing.optimization_ms += msSince(t0);
+  const OlisStateEstimate ek = readState(k);
+  online.push_back({t1, ek.T_w_b.translation(), Eigen::Quaterniond(ek.T_w_b.rotation()).normalized()});
+  distance_m += (ek.T_w_b.translation() - last_online_p).norm();
+  last_online_p = ek.T_w_b.translation();
+
+  // Keyframe: the features enter the local map at the optimized pose.
+  t0 = Clock::now();
+  keyframeAndMap(k, lr);
+  timing.matching_ms += msSince(t0);
+
+  // 6. Marginalization.
+  marginalizeIfFull(&timing);
+  stats.timing.push_back(timing);
+  progress(t1);
+}
+
+void Olis::Impl::finalizeState(std::uint64_t id) {
+  const OlisStateEstimate e = readState(id);
+  final_states.push_back(e);
+  StateInfo& si = info.at(id);
+  if (si.keyframe && !si.points_l.empty()) {
+    const Eigen::Isometry3f T_w_l = (e.T_w_b * T_b_l).cast<float>();
+    std::vector<Eigen::Vector3f> pw;
+    pw.reserve(si.points_l.size());
+    for (const auto& p : si.points_l) pw.push_back(T_w_l * p);
+    map_writer->add(pw, si.intensity, e.T_w_b.translation());
+  }
+  info.erase(id);
+}
+
+void Olis::Impl::marginalizeIfFull(OlisFrameTiming* timing) {
+  const auto t0 = Clock::now();
+  while (window->needsMarginalization()) {
+    const std::uint64_t oldest = window->stateIds().front();
+    finalizeState(oldest);
+    window->marginalizeOldest();
+  }
+  timing->marginalization_ms += msSince(t0);
+}
+
+void Olis::Impl::progress(double t) {
+  if (!progress_sink || config.progress_interval_s <= 0.0 || t < next_progress_t) return;
+  next_progress_t = t + config.progress_interval_s;
+  double sum = 0.0;
+  for (const auto& x : stats.timing) sum += x.total_ms();
+  std::ostringstream os;
+  os.setf(std::ios::fixed);
+  os.precision(1);
+  os << "olis: t=" << t << " s, " << stats.states << " states, " << stats.keyframes << " keyframes, "
+     << distance_m << " m, " << (stats.timing.empty() ? 0.0 : sum / stats.timing.size()) << " ms/frame, rail "
+     << (stats.states ? 100.0 * stats.rail_found / stats.states : 0.0) << " %, degenerate " << stats.degenerate_frames;
+  progress_sink(os.str());
+}
+
+void Olis::Impl::finish() {
+  if (finished) return;
+  finished = true;
+  stats.frames_before_init += frames.size();  // never covered by IMU/odometer data
+  frames.clear();
+  if (!is_initialized) return;
+  for (const auto id : window->stateIds()) finalizeState(id);
+}
+
+// ---- Olis
+
+Olis::Olis(const OlisConfig& config, const OlisRig& rig) : impl_(std::make_unique<Impl>(config, rig)) {}
+Olis::~Olis() = default;
+void Olis::process(const io::SensorMessage& message) { impl_->process(message); }
+void Olis::finish() { impl_->finish(); }
+bool Olis::initialized() const { return impl_->is_initialized; }
+const std::vector<OlisStateEstimate>& Olis::states() const { return impl_->final_states; }
+std::vector<io::StampedPose> Olis::trajectory() const {
+  std::vector<io::StampedPose> out;
+  out.reserve(impl_->final_states.size());
+  for (const auto& s : impl_->final_states)
+    out.push_back({s.t, s.T_w_b.translation(), Eigen::Quaterniond(s.T_w_b.rotation()).normalized()});
+  return out;
+}
+std::vector<io::StampedPose> Olis::onlineTrajectory() const { return impl_->online; }
+const OlisStats& Olis::stats() const { return impl_->stats; }
+std::size_t Olis::writeMap(const std::string& path) { return impl_->map_writer->write(path); }
+std::size_t Olis::mapVoxelsInMemory() const { return impl_->map_writer->voxelsInMemory(); }
+void Olis::setProgressSink(std::function<void(const std::string&)> sink) { impl_->progress_sink = std::move(sink); }
+
+}  // namespace raillomer::pipeline

@@ -1,0 +1,141 @@
+// The OLIS configuration reader is strict: the shipped files load (and the ablations differ in
+// exactly their switch), and a missing key, an unknown key, a wrong type or an out-of-range value
+// is a ConfigError naming the file, the line and the full key.
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <catch2/catch.hpp>
+
+#include "raillomer/graph/errors.h"
+#include "raillomer/pipeline/olis_config.h"
+
+namespace {
+
+using raillomer::ConfigError;
+using raillomer::pipeline::loadOlisConfig;
+using raillomer::pipeline::OlisConfig;
+
+const std::string kConfigDir = RAILLOMER_SOURCE_CONFIG_DIR;
+
+std::string readText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Writes text to a temporary file and returns its path.
+std::string writeTemp(const std::string& name, const std::string& text) {
+  const std::string path = std::string(P_tmpdir) + "/raillomer_test_" + name + ".yaml";
+  std::ofstream(path) << text;
+  return path;
+}
+
+// 1-based line of the first occurrence of `needle` in text.
+int lineOf(const std::string& text, const std::string& needle) {
+  const size_t pos = text.find(needle);
+  REQUIRE(pos != std::string::npos);
+  int line = 1;
+  for (size_t i = 0; i < pos; ++i) line += text[i] == '\n';
+  return line;
+}
+
+// Replaces the first occurrence of `from` (must exist).
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const size_t pos = text.find(from);
+  REQUIRE(pos != std::string::npos);
+  return text.replace(pos, from.size(), to);
+}
+
+ConfigError loadError(const std::string& path) {
+  try {
+    loadOlisConfig(path);
+  } catch (const ConfigError& e) {
+    return e;
+  }
+  FAIL("no ConfigError for " << path);
+  return ConfigError("", 0, "", "", "");
+}
+
+}  // namespace
+
+TEST_CASE("shipped OLIS configurations load and the ablations differ only in their switch", "[pipeline][olis]") {
+  const OlisConfig full = loadOlisConfig(kConfigDir + "/olis.yaml");
+  const OlisConfig no_rail = loadOlisConfig(kConfigDir + "/olis_no_rail.yaml");
+  const OlisConfig no_odom = loadOlisConfig(kConfigDir + "/olis_no_odom.yaml");
+  CHECK(full.use_odometer);
+  CHECK(full.use_rail_plane);
+  CHECK(no_rail.use_odometer);
+  CHECK_FALSE(no_rail.use_rail_plane);
+  CHECK_FALSE(no_odom.use_odometer);
+  CHECK(no_odom.use_rail_plane);
+  CHECK(full.window_states == no_rail.window_states);
+  CHECK(full.window_states == no_odom.window_states);
+  CHECK(full.lidar.max_plane_factors == no_odom.lidar.max_plane_factors);
+  CHECK(full.rail.track_mountings.count("sim-hq-longitudinal") == 1);
+  CHECK(full.rail.track_mountings.count("sim-ch-lateral") == 1);
+  // The files are identical apart from the name and the switch (so an ablation removes one thing).
+  const std::string a = readText(kConfigDir + "/olis.yaml");
+  const std::string b = readText(kConfigDir + "/olis_no_odom.yaml");
+  CHECK(a.substr(a.find("window:")) == b.substr(b.find("window:")));
+  const std::string c = readText(kConfigDir + "/olis_no_rail.yaml");
+  CHECK(a.substr(a.find("window:")) == c.substr(c.find("window:")));
+}
+
+TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][olis]") {
+  const std::string base = readText(kConfigDir + "/olis.yaml");
+
+  SECTION("missing key") {
+    const std::string text = replaced(base, "    max_solve_time_s: 0.03", "");
+    const std::string path = writeTemp("olis_missing", text);
+    const ConfigError e = loadError(path);
+    CHECK(e.file() == path);
+    CHECK(e.key() == "window.solver.max_solve_time_s");
+    CHECK(e.line() == lineOf(text, "    linear_solver:"));  // the line of the map that lacks it
+    CHECK(std::string(e.what()).find("window.solver.max_solve_time_s") != std::string::npos);
+  }
+  SECTION("unknown (misspelt) key") {
+    const std::string text = replaced(base, "  min_rotation_deg:", "  min_rotation_degs:");
+    const std::string path = writeTemp("olis_unknown", text);
+    const ConfigError e = loadError(path);
+    // The required key is missing first, or the misspelt one is reported: both name the section.
+    CHECK(e.key().rfind("keyframes.min_rotation_deg", 0) == 0);
+    CHECK(e.file() == path);
+  }
+  SECTION("extra key") {
+    const std::string text = replaced(base, "keyframes:\n", "keyframes:\n  min_interval_s: 0.5\n");
+    const std::string path = writeTemp("olis_extra", text);
+    const ConfigError e = loadError(path);
+    CHECK(e.key() == "keyframes.min_interval_s");
+    CHECK(e.line() == lineOf(text, "  min_interval_s: 0.5"));
+  }
+  SECTION("wrong type") {
+    const std::string text = replaced(base, "use_odometer: true", "use_odometer: often");
+    const std::string path = writeTemp("olis_type", text);
+    const ConfigError e = loadError(path);
+    CHECK(e.key() == "use_odometer");
+    CHECK(e.line() == lineOf(text, "use_odometer: often"));
+    CHECK(e.found() == "'often'");
+  }
+  SECTION("out of range") {
+    const std::string text = replaced(base, "  states: 8", "  states: 1");
+    const std::string path = writeTemp("olis_range", text);
+    const ConfigError e = loadError(path);
+    CHECK(e.key() == "window.states");
+    CHECK(e.line() == lineOf(text, "  states: 1"));
+  }
+  SECTION("front-end section value") {
+    const std::string text = replaced(base, "    plane_leaf_m: 0.6", "    plane_leaf_m: -0.6");
+    const std::string path = writeTemp("olis_leaf", text);
+    const ConfigError e = loadError(path);
+    CHECK(e.key() == "lidar.features.plane_leaf_m");
+    CHECK(e.line() == lineOf(text, "    plane_leaf_m: -0.6"));
+  }
+  SECTION("missing file") {
+    const ConfigError e = loadError("/nonexistent/olis.yaml");
+    CHECK(e.file() == "/nonexistent/olis.yaml");
+    CHECK(e.line() == 0);
+  }
+}

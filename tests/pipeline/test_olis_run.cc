@@ -1,0 +1,111 @@
+// End-to-end OLIS runs on a short simulated scenario (sim-test-straight: start from rest,
+// accelerate to 30 km/h on a straight jointed line over a grade change). The simulated messages
+// of the first kDataS seconds are generated once and replayed into the full configuration and
+// the two ablations (config/olis.yaml, olis_no_rail.yaml, olis_no_odom.yaml).
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "raillomer/eval/metrics.h"
+#include "raillomer/pipeline/olis.h"
+#include "raillomer/pipeline/olis_config.h"
+#include "raillomer/sim/scenario.h"
+#include "raillomer/sim/simulated_stream.h"
+
+namespace {
+
+using raillomer::pipeline::Olis;
+using raillomer::pipeline::OlisConfig;
+
+const std::string kConfigDir = RAILLOMER_SOURCE_CONFIG_DIR;
+// Seconds of data: 2 s standing (the initializer's span), then ~7 s accelerating at 1 m/s^2 to
+// 7 m/s: about 25 m of track. Short enough for a unit test (the three runs share the messages).
+constexpr double kDataS = 10.0;
+
+struct Recording {
+  std::vector<raillomer::io::SensorMessage> messages;
+  std::vector<raillomer::io::StampedPose> truth;  // every 4th IMU tick (100 Hz)
+  raillomer::pipeline::OlisRig rig;
+};
+
+const Recording& recording() {
+  static const Recording rec = [] {
+    Recording r;
+    const auto scenario = raillomer::sim::loadScenario(
+        raillomer::sim::resolveScenarioPath("sim-test-straight", raillomer::sim::defaultConfigDir()));
+    raillomer::sim::SensorSelection sensors;
+    sensors.lidar = true;
+    raillomer::sim::SimulatedStream stream(scenario, sensors);
+    std::size_t tick = 0;
+    stream.setGroundTruthSink([&](const raillomer::io::GroundTruthState& s) {
+      if (tick++ % 4 == 0) r.truth.push_back({s.t, s.p_w_b, s.q_w_b});
+    });
+    while (auto m = stream.next()) {
+      if (raillomer::io::messageTime(*m) > kDataS) break;
+      r.messages.push_back(std::move(*m));
+    }
+    r.rig.calibration = stream.calibration();
+    r.rig.T_track_l = scenario.rig.T_v_b * scenario.rig.T_b_l;
+    return r;
+  }();
+  return rec;
+}
+
+struct RunResult {
+  raillomer::pipeline::OlisStats stats;
+  std::vector<raillomer::pipeline::OlisStateEstimate> states;
+  raillomer::eval::AteResult ate;
+};
+
+RunResult run(const std::string& config_file) {
+  const OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/" + config_file);
+  const Recording& rec = recording();
+  Olis olis(config, rec.rig);
+  for (const auto& m : rec.messages) olis.process(m);
+  olis.finish();
+  RunResult r;
+  r.stats = olis.stats();
+  r.states = olis.states();
+  r.ate = raillomer::eval::computeAte(olis.trajectory(), rec.truth, raillomer::eval::AlignMode::kYaw);
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("OLIS on a short simulated run tracks the ground truth and the ablations remove their part",
+          "[pipeline][olis]") {
+  const RunResult full = run("olis.yaml");
+  const double path_m = full.ate.distance_m.back();
+  INFO("full: ATE rmse " << full.ate.translation_m.rmse << " m, max " << full.ate.translation_m.max << " m over "
+                         << path_m << " m; states " << full.stats.states << ", registration ok "
+                         << full.stats.registration_ok << ", rail factors " << full.stats.rail_factors);
+  REQUIRE(full.stats.init.has_value());
+  CHECK(full.stats.init->stationary);  // the run starts with a dwell
+  // One state per 0.1 s frame after the 2 s initializer span (frames ending before it are skipped).
+  CHECK(full.stats.states >= static_cast<std::size_t>((kDataS - 2.5) * 10));
+  CHECK(path_m > 15.0);  // it moved (so that the bound below means something)
+  // Bound: 0.1 m over ~25 m (0.4 %). Measured 0.02-0.04 m; the lead's acceptance target is 0.1 %
+  // of distance on the long twins, where the start-up and the 4-DoF alignment weigh less.
+  CHECK(full.ate.translation_m.rmse < 0.1);
+  // The LiDAR does its part: most frames register to the local map (while standing at the
+  // start the scan repeats the map and a share of the frames end without enough new
+  // correspondences: 51 of 80 measured).
+  CHECK(full.stats.registration_ok > full.stats.states / 2);
+  CHECK(full.stats.rail_factors > full.stats.states / 2);
+  // The odometer scale state is estimated (true c = 1.02 +- 0.005 in this rig, start at 1.0).
+  CHECK(full.states.back().odom_scale > 1.005);
+
+  const RunResult no_rail = run("olis_no_rail.yaml");
+  INFO("no rail: ATE rmse " << no_rail.ate.translation_m.rmse << " m");
+  CHECK(no_rail.stats.rail_factors == 0);
+  CHECK(no_rail.stats.rail_found == 0);  // the extractor does not even run
+  CHECK(no_rail.ate.translation_m.rmse < 0.1);
+
+  const RunResult no_odom = run("olis_no_odom.yaml");
+  INFO("no odometer: ATE rmse " << no_odom.ate.translation_m.rmse << " m");
+  for (const auto& s : no_odom.states) REQUIRE(s.odom_scale == 1.0);  // no scale state
+  CHECK(no_odom.stats.rail_factors > 0);
+  CHECK(no_odom.ate.translation_m.rmse < 0.2);  // IMU + LiDAR only: looser (feature-poor open line)
+}
