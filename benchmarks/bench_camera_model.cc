@@ -2,6 +2,7 @@
 // night, motion blur, full size) and one depth map, on config threads (2 by default). Target:
 // 640 x 512 in a typical scene <= ~25 ms per image on this 2-core machine.
 //   ./bench_camera_model --benchmark_min_time=2
+// Time is wall clock; the CPU column is the process CPU time (all render threads summed).
 #include <memory>
 
 #include <benchmark/benchmark.h>
@@ -73,9 +74,9 @@ void BM_CameraDepthMap640(benchmark::State& state) {
 }
 }  // namespace
 
-BENCHMARK(BM_CameraRenderDay640)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_CameraRenderNight640)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_CameraRenderBlur640)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_CameraRenderDay1280)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_CameraDepthMap640)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CameraRenderDay640)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(BM_CameraRenderNight640)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(BM_CameraRenderBlur640)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(BM_CameraRenderDay1280)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
+BENCHMARK(BM_CameraDepthMap640)->Unit(benchmark::kMillisecond)->UseRealTime()->MeasureProcessCPUTime();
 BENCHMARK_MAIN();

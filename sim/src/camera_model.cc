@@ -94,8 +94,9 @@ void validate(const CameraModelConfig& c) {
   require(c.max_render_range_m > c.near_clip_m, "max_render_range_m", "> near_clip_m", c.max_render_range_m);
   require(c.threads >= 1 && c.threads <= 256, "threads", "1..256", c.threads);
   require(c.internal_margin_px >= 0.0, "internal_margin_px", ">= 0 pixels", c.internal_margin_px);
+  require(c.exact_fallback_range_m >= 0.0, "exact_fallback_range_m", ">= 0 m", c.exact_fallback_range_m);
   require(c.max_internal_scale >= 1.0, "max_internal_scale", ">= 1", c.max_internal_scale);
-  require(c.texture.octaves >= 1 && c.texture.octaves <= 8, "texture.octaves", "1..8", c.texture.octaves);
+  require(c.texture.octaves >= 1 && c.texture.octaves <= camera_detail::kMaxTextureOctaves, "texture.octaves", "1..8", c.texture.octaves);
   require(c.texture.noise_sigma > 0.0, "texture.noise_sigma", "> 0", c.texture.noise_sigma);
   require(c.texture.lod_full_px > c.texture.lod_min_px && c.texture.lod_min_px >= 0.0, "texture.lod_full_px",
           "> lod_min_px >= 0", c.texture.lod_full_px);
@@ -142,7 +143,12 @@ std::shared_ptr<CameraModel::Precomputed> precompute(const CameraModelConfig& co
   pre->y_max = (ic.height - 1 - ic.cy) / f;
   pre->internal_index.resize(n);
   pre->internal_block.resize(n);
+  pre->ray_norm.resize(n);
+  pre->ray_inv_norm.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
+    const double len = Eigen::Vector3d(pre->ray_xy[i].x(), pre->ray_xy[i].y(), 1.0).norm();
+    pre->ray_norm[i] = static_cast<float>(len);
+    pre->ray_inv_norm[i] = static_cast<float>(1.0 / len);
     const double xi = ic.f * pre->ray_xy[i].x() + ic.cx, yi = ic.f * pre->ray_xy[i].y() + ic.cy;
     const int iu = std::clamp(static_cast<int>(std::lround(xi)), 0, ic.width - 1);
     const int iv = std::clamp(static_cast<int>(std::lround(yi)), 0, ic.height - 1);
@@ -235,13 +241,14 @@ io::CameraImage CameraModel::render(double t, const RenderConditions& conditions
     // Sample times evenly spread over the exposure (centres of `samples` equal sub-intervals).
     const double ts = samples == 1 ? t : t + exposure_s * ((s + 0.5) / samples - 0.5);
     rasterize(view, T_w_c(ts), *pre_, config_, dark, &frame);
-    const LightingFrame light = makeLighting(conditions, config_, frame.T_w_c);
+    const LightingFrame light = makeLighting(conditions, config_, frame.T_w_c, texture_seed);
     const float weight = 1.0f / static_cast<float>(samples);
     parallelFor(config_.threads, n, [&](std::size_t begin, std::size_t end) {
+      TextureCache cache;  // per thread; holds exact lattice values, so the thread count does not matter
       for (std::size_t i = begin; i < end; ++i) {
         const PixelSample ps = resolvePixel(frame, *pre_, i);
         const Eigen::Vector3d ray_c(pre_->ray_xy[i].x(), pre_->ray_xy[i].y(), 1.0);
-        gray[i] += weight * shadePixel(ps, ray_c, frame, light, config_, texture_seed);
+        gray[i] += weight * shadePixel(ps, ray_c, pre_->ray_norm[i], pre_->ray_inv_norm[i], frame, light, config_, &cache);
       }
     });
   }

@@ -78,20 +78,26 @@ void setupScreenTriangle(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, c
 void rasterizeRows(const ScreenTriangle& s, int row_begin, int row_end, int width, double min_inv_depth,
                    float* inv_depth, std::int32_t* tri) {
   const int r0 = std::max(row_begin, s.row_min), r1 = std::min(row_end - 1, s.row_max);
+  // Edge from vertex i to j: E(x) = (xj - xi)(y - yi) - (yj - yi)(x - xi) >= 0 inside. A
+  // non-horizontal edge crosses row y at x = xi + (y - yi) dx/dy and bounds the span from the
+  // left (yj < yi) or the right (yj > yi); the divisions are per triangle, not per row.
+  double dxdy[3];
+  for (int e = 0; e < 3; ++e) {
+    const int i = (e + 1) % 3, j = (e + 2) % 3;
+    dxdy[e] = s.y[j] != s.y[i] ? (s.x[j] - s.x[i]) / (s.y[j] - s.y[i]) : 0.0;
+  }
   for (int r = r0; r <= r1; ++r) {
     const double y = r;
     double x_lo = 0.0, x_hi = width - 1;
     bool empty = false;
     for (int e = 0; e < 3 && !empty; ++e) {
-      // Edge from vertex i to j: E(x) = (xj - xi)(y - yi) - (yj - yi)(x - xi) >= 0 inside.
       const int i = (e + 1) % 3, j = (e + 2) % 3;
-      const double slope = -(s.y[j] - s.y[i]);
-      const double offset = (s.x[j] - s.x[i]) * (y - s.y[i]) + (s.y[j] - s.y[i]) * s.x[i];
-      if (slope > 0.0) {
-        x_lo = std::max(x_lo, -offset / slope - kEdgeEpsilonPx);
-      } else if (slope < 0.0) {
-        x_hi = std::min(x_hi, -offset / slope + kEdgeEpsilonPx);
-      } else if (offset < 0.0) {
+      const double dy = s.y[j] - s.y[i];
+      if (dy < 0.0) {
+        x_lo = std::max(x_lo, s.x[i] + (y - s.y[i]) * dxdy[e] - kEdgeEpsilonPx);
+      } else if (dy > 0.0) {
+        x_hi = std::min(x_hi, s.x[i] + (y - s.y[i]) * dxdy[e] + kEdgeEpsilonPx);
+      } else if ((s.x[j] - s.x[i]) * (y - s.y[i]) < 0.0) {
         empty = true;
       }
     }
@@ -119,6 +125,7 @@ void rasterize(const SceneView& view, const Eigen::Isometry3d& T_w_c, const Came
   frame->view = &view;
   frame->near_m = config.near_clip_m;
   frame->far_m = config.max_render_range_m;
+  frame->exact_fallback_range_m = config.exact_fallback_range_m;
   frame->triangles.clear();
   frame->lamps_c.clear();
   const std::size_t n_internal = static_cast<std::size_t>(ic.width) * static_cast<std::size_t>(ic.height);
@@ -131,6 +138,10 @@ void rasterize(const SceneView& view, const Eigen::Isometry3d& T_w_c, const Came
   const double lamp_reach = far + config.lighting.lamp_range_m;
   std::vector<ScreenTriangle> screen;
   std::vector<Eigen::Vector3d> lamp_points;
+  // Most of a view is in front of the camera: reserve for all of it (no reallocation copies).
+  const std::size_t view_triangles = view.triangleCount();
+  frame->triangles.reserve(view_triangles);
+  screen.reserve(view_triangles + view_triangles / 4);
 
   Eigen::Vector3d last_origin_w = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   Eigen::Vector3d offset_c = Eigen::Vector3d::Zero();  // R_c_w (origin_w - p_w_c)
@@ -154,20 +165,27 @@ void rasterize(const SceneView& view, const Eigen::Isometry3d& T_w_c, const Came
         allAbove([&](const Eigen::Vector3d& p) { return p.y() - pre.y_max * p.z(); }) ||
         allAbove([&](const Eigen::Vector3d& p) { return pre.y_min * p.z() - p.y(); }))
       return;
-    Eigen::Vector3d n = (v[1] - v[0]).cross(v[2] - v[0]);
-    const double nn = n.norm();
-    if (!(nn > kDegenerateArea)) return;
-    n /= nn;
     Eigen::Vector3d poly[4];
     const int m = clipNear(v, 3, near, poly);
     if (m < 3) return;
-    FrameTriangle ft;
+    const auto id = static_cast<std::int32_t>(frame->triangles.size());
+    const std::size_t screen_before = screen.size();
+    for (int i = 1; i + 1 < m; ++i) setupScreenTriangle(poly[0], poly[i], poly[i + 1], ic, id, &screen);
+    // A triangle between pixel rows can never be sampled by the z-buffer: not kept (saves the
+    // normal and the writes of the many distant sub-pixel triangles; castRay still sees them).
+    if (screen.size() == screen_before) return;
+    Eigen::Vector3d n = (v[1] - v[0]).cross(v[2] - v[0]);
+    const double nn = n.norm();
+    if (!(nn > kDegenerateArea)) {
+      screen.resize(screen_before);
+      return;
+    }
+    n /= nn;
+    FrameTriangle& ft = frame->triangles.emplace_back();
     ft.v_c[0] = v[0], ft.v_c[1] = v[1], ft.v_c[2] = v[2];
     ft.n_c = n;
+    ft.plane_d = n.dot(v[0]);
     ft.surface = t.surface;
-    const auto id = static_cast<std::int32_t>(frame->triangles.size());
-    frame->triangles.push_back(ft);
-    for (int i = 1; i + 1 < m; ++i) setupScreenTriangle(poly[0], poly[i], poly[i + 1], ic, id, &screen);
   });
 
   // Lamps: greedy clustering of the lamp triangle centres (a lamp is a small closed mesh).
@@ -211,20 +229,38 @@ void rasterize(const SceneView& view, const Eigen::Isometry3d& T_w_c, const Came
 }
 
 namespace {
-// Depth (along z) at which `ray` (z = 1) meets the triangle, or a negative value when it misses.
-// The inside test allows a relative slack of 1e-9 so a ray exactly on an edge shared by two
-// triangles hits at least one of them.
-double intersect(const FrameTriangle& ft, const Eigen::Vector3d& ray) {
+// Depth (along z) at which `ray` (z = 1) meets the triangle's plane, or a negative value when it
+// is parallel to it or meets it behind the camera.
+inline double planeDepth(const FrameTriangle& ft, const Eigen::Vector3d& ray) {
   const double nr = ft.n_c.dot(ray);
   if (std::abs(nr) < 1e-12) return -1.0;
-  const double t = ft.n_c.dot(ft.v_c[0]) / nr;
+  const double t = ft.plane_d / nr;
+  return t > 0.0 ? t : -1.0;
+}
+
+// Depth (along z) at which `ray` (z = 1) meets the triangle, or a negative value when it misses.
+// Inside test of a ray from the camera centre: the triple products ray . (v_i x v_j) of the three
+// edges all have the sign of det(v0, v1, v2) = |(v1 - v0) x (v2 - v0)| plane_d. The slack
+// 1e-9 (|v_i|^2 + |v_j|^2) |ray|^2 (>= 1e-9 |v_i| |v_j| |ray|, i.e. ~1e-9 rad) lets a ray exactly
+// on an edge shared by two triangles hit at least one of them despite rounding.
+inline double intersect(const FrameTriangle& ft, const Eigen::Vector3d& ray) {
+  const double t = planeDepth(ft, ray);
   if (!(t > 0.0)) return -1.0;
-  const Eigen::Vector3d p = t * ray;
+  const double orient = ft.plane_d >= 0.0 ? 1.0 : -1.0;
+  const double slack = -1e-9 * ray.squaredNorm();
+  // Plain scalars (Eigen's temporaries here went through the stack with store-forwarding stalls).
+  const double rx = ray.x(), ry = ray.y(), rz = ray.z();
+  double x[3], y[3], z[3], sq[3];
+  for (int i = 0; i < 3; ++i) {
+    x[i] = ft.v_c[i].x(), y[i] = ft.v_c[i].y(), z[i] = ft.v_c[i].z();
+    sq[i] = x[i] * x[i] + y[i] * y[i] + z[i] * z[i];
+  }
   for (int e = 0; e < 3; ++e) {
-    const Eigen::Vector3d& a = ft.v_c[e];
-    const Eigen::Vector3d& b = ft.v_c[(e + 1) % 3];
-    const Eigen::Vector3d ab = b - a, ap = p - a;
-    if (ab.cross(ap).dot(ft.n_c) < -1e-9 * ab.squaredNorm() - 1e-9 * ap.squaredNorm()) return -1.0;
+    const int f = e == 2 ? 0 : e + 1;
+    // ray . (v_e x v_f)
+    const double triple = rx * (y[e] * z[f] - z[e] * y[f]) + ry * (z[e] * x[f] - x[e] * z[f]) +
+                          rz * (x[e] * y[f] - y[e] * x[f]);
+    if (orient * triple < slack * (sq[e] + sq[f])) return -1.0;
   }
   return t;
 }
@@ -248,6 +284,40 @@ PixelSample castPixel(const GeometryFrame& frame, const Eigen::Vector3d& ray_c) 
   ps.surface = hit.surface;
   return ps;
 }
+
+// Ambiguous rays (camera_render.h): either no sampled triangle contains the ray although the
+// z-buffer is covered all around it (sub-pixel geometry: distant ballast stones, sleeper faces,
+// rail heads, a face seen edge-on), or the only triangle found lies behind all four samples (the
+// visible one was not sampled). Near the camera (sampled depth below exact_fallback_range_m) the
+// ray is cast exactly into the view. Beyond, rather than a BVH ray cast per such ray (~2 % of a
+// railway frame, which cost more than the whole rest of the lookup), take what the z-buffer saw
+// around the ray, as any rasterizer would: the bilinear interpolation of the four sampled 1/z
+// (exact on a plane, bounded by the samples elsewhere) and the surface of the nearest sample.
+PixelSample fallbackPixel(const GeometryFrame& frame, const CameraModel::Precomputed& pre, std::size_t block,
+                          const std::int32_t ids[4], const Eigen::Vector3d& ray) {
+  const std::size_t w = static_cast<std::size_t>(pre.internal.width);
+  const std::size_t cells[4] = {block, block + 1, block + w, block + w + 1};
+  for (int i = 0; i < 4; ++i)
+    if (ids[i] < 0) return castPixel(frame, ray);
+  const double bu = static_cast<double>(block % w), bv = static_cast<double>(block / w);
+  const double ax = std::clamp(pre.internal.f * ray.x() + pre.internal.cx - bu, 0.0, 1.0);
+  const double ay = std::clamp(pre.internal.f * ray.y() + pre.internal.cy - bv, 0.0, 1.0);
+  const double z0 = frame.inv_depth[cells[0]], z1 = frame.inv_depth[cells[1]];
+  const double z2 = frame.inv_depth[cells[2]], z3 = frame.inv_depth[cells[3]];
+  const double iz_top = z0 + ax * (z1 - z0), iz_bot = z2 + ax * (z3 - z2);
+  const double iz = iz_top + ay * (iz_bot - iz_top);
+  // Near: cast exactly (creases and silhouettes of nearby objects keep their exact depth).
+  if (!(iz * frame.exact_fallback_range_m < 1.0)) return castPixel(frame, ray);
+  const std::int32_t nearest = ids[(ay >= 0.5 ? 2 : 0) + (ax >= 0.5 ? 1 : 0)];
+  const FrameTriangle& ft = frame.triangles[static_cast<std::size_t>(nearest)];
+  PixelSample ps;
+  ps.hit = true;
+  ps.depth_m = 1.0 / iz;
+  ps.p_c = ps.depth_m * ray;
+  ps.n_c = ft.n_c.dot(ray) > 0.0 ? Eigen::Vector3d(-ft.n_c) : ft.n_c;
+  ps.surface = ft.surface;
+  return ps;
+}
 }  // namespace
 
 PixelSample resolvePixel(const GeometryFrame& frame, const CameraModel::Precomputed& pre, std::size_t pixel) {
@@ -257,6 +327,21 @@ PixelSample resolvePixel(const GeometryFrame& frame, const CameraModel::Precompu
   const std::int32_t ids[4] = {frame.triangle[block], frame.triangle[block + 1], frame.triangle[block + w],
                                frame.triangle[block + w + 1]};
   const Eigen::Vector3d ray(pre.ray_xy[pixel].x(), pre.ray_xy[pixel].y(), 1.0);  // z = 1: t is the depth
+  if (ids[0] >= 0 && ids[0] == ids[1] && ids[0] == ids[2] && ids[0] == ids[3]) {
+    // Fast path (most pixels): one triangle covers all four samples around the ray, so (being
+    // convex) it contains the ray, and its depth lies between the sampled ones (not hidden): the
+    // exact plane intersection is the answer the general path below would give.
+    const FrameTriangle& ft = frame.triangles[static_cast<std::size_t>(ids[0])];
+    const double t = planeDepth(ft, ray);
+    if (t >= frame.near_m && t <= frame.far_m) {
+      ps.hit = true;
+      ps.depth_m = t;
+      ps.p_c = t * ray;
+      ps.n_c = ft.n_c.dot(ray) > 0.0 ? Eigen::Vector3d(-ft.n_c) : ft.n_c;
+      ps.surface = ft.surface;
+      return ps;
+    }
+  }
   std::int32_t best = -1;
   double best_depth = std::numeric_limits<double>::infinity();
   bool all_covered = true;
@@ -290,10 +375,10 @@ PixelSample resolvePixel(const GeometryFrame& frame, const CameraModel::Precompu
         if (t >= frame.near_m && t <= frame.far_m && t < best_depth) best_depth = t, best = id;
       }
     }
-    if (best < 0) return castPixel(frame, ray);
+    if (best < 0) return fallbackPixel(frame, pre, block, ids, ray);
   }
   const bool behind = best >= 0 && best_depth * min_inv_depth > 1.0 + kBehindSamplesSlack;
-  if (behind) return castPixel(frame, ray);
+  if (behind) return fallbackPixel(frame, pre, block, ids, ray);
   if (best < 0) return ps;
   const FrameTriangle& ft = frame.triangles[static_cast<std::size_t>(best)];
   ps.hit = true;

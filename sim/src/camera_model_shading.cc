@@ -21,10 +21,17 @@ std::uint64_t mix64(std::uint64_t z) {
   return z ^ (z >> 31);
 }
 
-double smoothstep01(double x) {
-  x = std::clamp(x, 0.0, 1.0);
+// Branch-free clamp to [lo, hi] (minsd / maxsd): the LOD weights and texture clamps sit on
+// unpredictable branches otherwise. Same value as std::clamp for non-NaN x.
+inline double clampFast(double x, double lo, double hi) { return std::min(hi, std::max(lo, x)); }
+
+inline double smoothstep01(double x) {
+  x = clampFast(x, 0.0, 1.0);
   return x * x * (3.0 - 2.0 * x);
 }
+
+// Lattice fractions are already in [0, 1): no clamp.
+inline double smoothstepUnit(double x) { return x * x * (3.0 - 2.0 * x); }
 
 // floor() as an integer without the libm call (the default x86-64 target has no SSE4.1 round).
 inline std::int64_t floorToInt(double x) {
@@ -44,12 +51,12 @@ inline double latticeValue(std::uint64_t hx, std::uint64_t hy, std::uint64_t hz)
 
 // Value noise in [0, 1): trilinear interpolation (smoothstep weights) of hashed lattice values;
 // continuous everywhere, C1 across lattice cells.
-double valueNoise(const Eigen::Vector3d& p, std::uint64_t seed) {
+inline double valueNoise(const Eigen::Vector3d& p, std::uint64_t seed) {
   constexpr std::uint64_t kX = 0x9E3779B97F4A7C15ULL, kY = 0xC2B2AE3D27D4EB4FULL, kZ = 0x165667B19E3779F9ULL;
   const std::int64_t ix = floorToInt(p.x()), iy = floorToInt(p.y()), iz = floorToInt(p.z());
-  const double ux = smoothstep01(p.x() - static_cast<double>(ix));
-  const double uy = smoothstep01(p.y() - static_cast<double>(iy));
-  const double uz = smoothstep01(p.z() - static_cast<double>(iz));
+  const double ux = smoothstepUnit(p.x() - static_cast<double>(ix));
+  const double uy = smoothstepUnit(p.y() - static_cast<double>(iy));
+  const double uz = smoothstepUnit(p.z() - static_cast<double>(iz));
   const std::uint64_t hx0 = (static_cast<std::uint64_t>(ix) * kX) ^ seed;
   const std::uint64_t hx1 = (static_cast<std::uint64_t>(ix + 1) * kX) ^ seed;
   const std::uint64_t hy[2] = {static_cast<std::uint64_t>(iy) * kY, static_cast<std::uint64_t>(iy + 1) * kY};
@@ -58,6 +65,40 @@ double valueNoise(const Eigen::Vector3d& p, std::uint64_t seed) {
   for (int dz = 0; dz < 2; ++dz) {
     for (int dy = 0; dy < 2; ++dy) {
       const double a = latticeValue(hx0, hy[dy], hz[dz]), b = latticeValue(hx1, hy[dy], hz[dz]);
+      c[dz][dy] = a + ux * (b - a);
+    }
+  }
+  const double z0 = c[0][0] + uy * (c[0][1] - c[0][0]);
+  const double z1 = c[1][0] + uy * (c[1][1] - c[1][0]);
+  return z0 + uz * (z1 - z0);
+}
+
+// valueNoise() remembering the 8 lattice values of the last cell (per octave): neighbouring
+// pixels mostly fall into the same cell (a cell spans several pixels wherever the octave is
+// visible), so most evaluations skip the 8 hashes. Bit-identical to valueNoise().
+inline double valueNoiseCached(const Eigen::Vector3d& p, std::uint64_t seed, TextureCache::Cell* cell) {
+  constexpr std::uint64_t kX = 0x9E3779B97F4A7C15ULL, kY = 0xC2B2AE3D27D4EB4FULL, kZ = 0x165667B19E3779F9ULL;
+  const std::int64_t ix = floorToInt(p.x()), iy = floorToInt(p.y()), iz = floorToInt(p.z());
+  const double ux = smoothstepUnit(p.x() - static_cast<double>(ix));
+  const double uy = smoothstepUnit(p.y() - static_cast<double>(iy));
+  const double uz = smoothstepUnit(p.z() - static_cast<double>(iz));
+  if (!(cell->valid && cell->ix == ix && cell->iy == iy && cell->iz == iz && cell->seed == seed)) {
+    const std::uint64_t hx0 = (static_cast<std::uint64_t>(ix) * kX) ^ seed;
+    const std::uint64_t hx1 = (static_cast<std::uint64_t>(ix + 1) * kX) ^ seed;
+    const std::uint64_t hy[2] = {static_cast<std::uint64_t>(iy) * kY, static_cast<std::uint64_t>(iy + 1) * kY};
+    const std::uint64_t hz[2] = {static_cast<std::uint64_t>(iz) * kZ, static_cast<std::uint64_t>(iz + 1) * kZ};
+    for (int dz = 0; dz < 2; ++dz) {
+      for (int dy = 0; dy < 2; ++dy) {
+        cell->value[dz][dy][0] = latticeValue(hx0, hy[dy], hz[dz]);
+        cell->value[dz][dy][1] = latticeValue(hx1, hy[dy], hz[dz]);
+      }
+    }
+    cell->valid = true, cell->ix = ix, cell->iy = iy, cell->iz = iz, cell->seed = seed;
+  }
+  double c[2][2];
+  for (int dz = 0; dz < 2; ++dz) {
+    for (int dy = 0; dy < 2; ++dy) {
+      const double a = cell->value[dz][dy][0], b = cell->value[dz][dy][1];
       c[dz][dy] = a + ux * (b - a);
     }
   }
@@ -77,25 +118,47 @@ double pointLightFalloff(double d2, double min_d, double range) {
 
 double textureNoise(const Eigen::Vector3d& p_w, double scale_m, double footprint_m, const CameraTextureConfig& config,
                     std::uint64_t seed) {
+  std::uint64_t octave_seeds[kMaxTextureOctaves];
+  for (int k = 0; k < config.octaves && k < kMaxTextureOctaves; ++k)
+    octave_seeds[k] = mix64(seed + static_cast<std::uint64_t>(k));
+  return textureNoiseSeeded(p_w, scale_m, footprint_m, config, octave_seeds, nullptr);
+}
+
+double textureNoiseSeeded(const Eigen::Vector3d& p_w, double scale_m, double footprint_m,
+                          const CameraTextureConfig& config, const std::uint64_t* octave_seeds, TextureCache* cache) {
   double sum = 0.0;
   double wavelength = scale_m;
-  for (int k = 0; k < config.octaves; ++k, wavelength *= 2.0) {
-    const double px = wavelength / footprint_m;  // octave wavelength in pixels
-    const double w = smoothstep01((px - config.lod_min_px) / (config.lod_full_px - config.lod_min_px));
-    if (w > 0.0) sum += w * (valueNoise(p_w * (1.0 / wavelength), mix64(seed + static_cast<std::uint64_t>(k))) - 0.5);
+  // Octave k is visible when wavelength_k / footprint_m > lod_min_px: the finest ones are skipped
+  // without evaluating their weight.
+  const double inv_lod_span = 1.0 / (config.lod_full_px - config.lod_min_px);
+  const double inv_footprint = 1.0 / footprint_m;
+  double inv_wavelength = 1.0 / scale_m;  // halving is exact: the same as 1 / wavelength
+  for (int k = 0; k < config.octaves; ++k, wavelength *= 2.0, inv_wavelength *= 0.5) {
+    const double px = wavelength * inv_footprint;  // octave wavelength in pixels
+    if (!(px > config.lod_min_px)) continue;       // weight 0
+    const double w = smoothstep01((px - config.lod_min_px) * inv_lod_span);
+    const Eigen::Vector3d q = p_w * inv_wavelength;
+    const double noise = cache ? valueNoiseCached(q, octave_seeds[k], &cache->cell[k]) : valueNoise(q, octave_seeds[k]);
+    sum += w * (noise - 0.5);
   }
   const double v = sum / (config.octaves * config.noise_sigma);
-  return std::clamp(v, -config.max_excursion_sigma, config.max_excursion_sigma);
+  return clampFast(v, -config.max_excursion_sigma, config.max_excursion_sigma);
 }
 
 LightingFrame makeLighting(const RenderConditions& conditions, const CameraModelConfig& config,
-                           const Eigen::Isometry3d& T_w_c) {
+                           const Eigen::Isometry3d& T_w_c, std::uint64_t texture_seed) {
   const CameraLightingConfig& l = config.lighting;
   LightingFrame f;
+  // Texture seed of octave k of surface s: mix64(texture_seed + 0x100 s + k).
+  for (std::size_t sf = 0; sf < static_cast<std::size_t>(Surface::kCount); ++sf)
+    for (int k = 0; k < kMaxTextureOctaves; ++k)
+      f.octave_seeds[sf * kMaxTextureOctaves + static_cast<std::size_t>(k)] =
+          mix64(texture_seed + 0x100ULL * sf + static_cast<std::uint64_t>(k));
   f.dark = conditions.night || conditions.in_tunnel;
   f.night = conditions.night;
   f.exposure_s = f.dark ? config.night_exposure_s : config.exposure_s;
   f.focal_px = std::max(config.intrinsics.fx, config.intrinsics.fy);
+  f.inv_focal_px = 1.0 / f.focal_px;
   const double az = l.sun_azimuth_deg * kDegToRad, el = l.sun_elevation_deg * kDegToRad;
   const Eigen::Matrix3d R_c_w = T_w_c.linear().transpose();
   f.sun_c = R_c_w * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
@@ -126,10 +189,10 @@ double backgroundRadiance(const Eigen::Vector3d& ray_unit_c, const LightingFrame
 }
 }  // namespace
 
-float shadePixel(const PixelSample& sample, const Eigen::Vector3d& ray_c, const GeometryFrame& frame,
-                 const LightingFrame& light, const CameraModelConfig& config, std::uint64_t texture_seed) {
-  const double ray_norm = ray_c.norm();
-  const Eigen::Vector3d ray_unit = ray_c / ray_norm;
+float shadePixel(const PixelSample& sample, const Eigen::Vector3d& ray_c, double ray_norm, double ray_inv_norm,
+                 const GeometryFrame& frame, const LightingFrame& light, const CameraModelConfig& config,
+                 TextureCache* cache) {
+  const Eigen::Vector3d ray_unit = ray_c * ray_inv_norm;
   if (!sample.hit) return static_cast<float>(light.exposure_s * backgroundRadiance(ray_unit, light, config));
   const CameraLightingConfig& l = config.lighting;
   const SurfaceProperties& props = surfaceProperties(sample.surface);
@@ -138,11 +201,12 @@ float shadePixel(const PixelSample& sample, const Eigen::Vector3d& ray_c, const 
   // Pixel footprint on the surface (m): range / focal, stretched on slanted surfaces.
   const double cos_incidence = std::abs(n.dot(ray_unit));
   const double slant = std::min(1.0 / std::max(cos_incidence, 1e-9), config.texture.max_slant_factor);
-  const double footprint = sample.depth_m * ray_norm / light.focal_px * slant;
+  const double footprint = sample.depth_m * ray_norm * light.inv_focal_px * slant;
   const Eigen::Vector3d p_w = frame.T_w_c * sample.p_c;
-  const std::uint64_t seed = texture_seed + 0x100ULL * static_cast<std::uint64_t>(sample.surface);
-  const double tex = textureNoise(p_w, props.texture_scale_m, footprint, config.texture, seed);
-  const double albedo = std::clamp(props.albedo * (1.0 + props.texture_contrast * tex), 0.0, 1.0);
+  const double tex = textureNoiseSeeded(p_w, props.texture_scale_m, footprint, config.texture,
+                                        &light.octave_seeds[static_cast<std::size_t>(sample.surface) * kMaxTextureOctaves],
+                                        cache);
+  const double albedo = clampFast(props.albedo * (1.0 + props.texture_contrast * tex), 0.0, 1.0);
 
   double irradiance = 0.0;
   if (!light.dark) {

@@ -18,9 +18,14 @@
 //     the block are tried next), or the winner lies behind all four sampled depths (the visible
 //     triangle was not sampled and the ray found a hidden one behind it); the rays still
 //     ambiguous (~2 % of a railway frame) are cast exactly into the view (SceneView::castRay, the
-//     LiDAR's ray caster). A ray that misses all candidates while some of the four pixels are
-//     empty sees the background.
-//  3. shadePixel(): procedural albedo at the world point, lights, exposure -> gray level (float).
+//     LiDAR's ray caster) when the sampled depth is below CameraModelConfig::exact_fallback_range_m
+//     (or a sample is empty), else they take the bilinear z-buffer 1/z and the nearest sample's
+//     triangle (fallbackPixel()). A block of four samples of one triangle takes that triangle's
+//     plane directly (fast path, the same answer). A ray that misses all candidates while some of
+//     the four pixels are empty sees the background.
+//  3. shadePixel(): procedural albedo at the world point (lattice values memoized per thread in a
+//     TextureCache), lights, exposure -> gray level (float).
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -41,6 +46,7 @@ namespace camera_detail {
 struct FrameTriangle {
   Eigen::Vector3d v_c[3];      // vertices (unclipped)
   Eigen::Vector3d n_c;         // unit normal, (v1 - v0) x (v2 - v0) normalized
+  double plane_d = 0.0;        // n_c . v_c[0]: a ray r (z = 1) meets the plane at depth plane_d / (n_c . r)
   Surface surface = Surface::kGround;
 };
 
@@ -49,6 +55,7 @@ struct GeometryFrame {
   Eigen::Isometry3d T_w_c = Eigen::Isometry3d::Identity();
   const SceneView* view = nullptr;     // the rendered view (exact ray casts of ambiguous pixels)
   double near_m = 0.0, far_m = 0.0;    // depth range rendered
+  double exact_fallback_range_m = 0.0; // CameraModelConfig::exact_fallback_range_m
   std::vector<FrameTriangle> triangles;
   std::vector<float> inv_depth;        // internal image, 1 / z (0: nothing)
   std::vector<std::int32_t> triangle;  // internal image, index into triangles (-1: nothing)
@@ -64,6 +71,7 @@ struct CameraModel::Precomputed {
   // Per output pixel (row-major): undistorted normalized ray (x / z, y / z), the index of the
   // nearest internal pixel and of the top-left one of the 2 x 2 internal pixels around the ray.
   std::vector<Eigen::Vector2f> ray_xy;
+  std::vector<float> ray_norm, ray_inv_norm;  // |(x, y, 1)| and its inverse (shading)
   std::vector<std::int32_t> internal_index;
   std::vector<std::int32_t> internal_block;
   // Standard normal draws for the sensor noise, indexed by a hash of (seed, t, pixel).
@@ -104,27 +112,51 @@ PixelSample resolvePixel(const GeometryFrame& frame, const CameraModel::Precompu
 // only absorbs float rounding of the stored 1/z.
 constexpr double kBehindSamplesSlack = 1e-4;
 
+// Upper bound of CameraTextureConfig::octaves (validated).
+constexpr int kMaxTextureOctaves = 8;
+
+// Per-thread memo of the last lattice cell of each texture octave (camera_model_shading.cc):
+// consecutive pixels of a row mostly share cells, and the cached values are the same numbers.
+struct TextureCache {
+  struct Cell {
+    bool valid = false;
+    std::int64_t ix = 0, iy = 0, iz = 0;
+    std::uint64_t seed = 0;
+    double value[2][2][2] = {};  // [dz][dy][dx]
+  };
+  Cell cell[kMaxTextureOctaves];  // one per octave
+};
+
 // Lighting of one image: the conditions turned into vectors in C and gains.
 struct LightingFrame {
+  // Per surface and octave texture seeds (surface-major, kMaxTextureOctaves per surface).
+  std::array<std::uint64_t, static_cast<std::size_t>(Surface::kCount) * kMaxTextureOctaves> octave_seeds{};
   bool dark = false;               // night or tunnel: ambient + headlights + lamps, else sun + sky
   bool night = false;              // background: night sky (else day sky, e.g. through a portal)
   double exposure_s = 0.0;
   double focal_px = 0.0;           // output focal length (texture footprint)
+  double inv_focal_px = 0.0;       // 1 / focal_px
   double headlight_cos_inner = 1.0, headlight_cos_outer = 1.0;
   Eigen::Vector3d sun_c = Eigen::Vector3d::Zero();  // unit, towards the sun
   Eigen::Vector3d up_c = Eigen::Vector3d::Zero();   // unit, W's up axis in C
 };
 LightingFrame makeLighting(const RenderConditions& conditions, const CameraModelConfig& config,
-                           const Eigen::Isometry3d& T_w_c);
+                           const Eigen::Isometry3d& T_w_c, std::uint64_t texture_seed);
 
 // Gray level (float, before noise and quantization) of one output pixel.
-float shadePixel(const PixelSample& sample, const Eigen::Vector3d& ray_c, const GeometryFrame& frame,
-                 const LightingFrame& light, const CameraModelConfig& config, std::uint64_t texture_seed);
+// ray_c: the pixel's ray with z = 1, ray_norm its length, ray_inv_norm = 1 / ray_norm.
+float shadePixel(const PixelSample& sample, const Eigen::Vector3d& ray_c, double ray_norm, double ray_inv_norm,
+                 const GeometryFrame& frame, const LightingFrame& light, const CameraModelConfig& config,
+                 TextureCache* cache);
 
 // Procedural texture value in [-max_excursion, max_excursion] sigma units scaled by 1 / sigma:
 // zero-mean, ~unit standard deviation; footprint_m is the pixel size on the surface (LOD).
 double textureNoise(const Eigen::Vector3d& p_w, double scale_m, double footprint_m,
                     const CameraTextureConfig& config, std::uint64_t seed);
+// The same with the per-octave seeds mix64(seed + k) precomputed (LightingFrame::octave_seeds).
+double textureNoiseSeeded(const Eigen::Vector3d& p_w, double scale_m, double footprint_m,
+                          const CameraTextureConfig& config, const std::uint64_t* octave_seeds,
+                          TextureCache* cache);
 
 // Runs fn(begin, end) over [0, n) split into `threads` contiguous chunks (threads >= 1).
 void parallelFor(int threads, std::size_t n, const std::function<void(std::size_t, std::size_t)>& fn);

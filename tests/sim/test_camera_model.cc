@@ -303,6 +303,43 @@ TEST_CASE("camera: an unusable configuration throws ConfigError naming the field
   cfg = CameraModelConfig{};
   cfg.exposure_s = 0.2;  // longer than the 0.1 s frame period
   CHECK_THROWS_WITH(CameraModel(cfg, 1), Catch::Contains("exposure_s"));
+  cfg = CameraModelConfig{};
+  cfg.exact_fallback_range_m = -1.0;
+  CHECK_THROWS_WITH(CameraModel(cfg, 1), Catch::Contains("exact_fallback_range_m"));
+}
+
+TEST_CASE("camera: the z-buffer fallback for sub-pixel geometry agrees with exact ray casts", "[sim][camera]") {
+  // The same railway frame with every ambiguous ray cast exactly (exact_fallback_range_m huge)
+  // and with the default (z-buffer interpolation beyond it): only the ~2 % ambiguous rays beyond
+  // the range may differ, and there the interpolated depth is that of the sampled neighbours.
+  const RailFrame f("sim-test-straight", 12.0);
+  CameraModelConfig exact_cfg = f.scenario.rig.camera;
+  exact_cfg.exact_fallback_range_m = 1e9;
+  const CameraModel fast(f.scenario.rig.camera, f.scenario.seed), exact(exact_cfg, f.scenario.seed);
+  const std::vector<float> d_fast = fast.depthMap(f.t, f.view, f.pose());
+  const std::vector<float> d_exact = exact.depthMap(f.t, f.view, f.pose());
+  REQUIRE(d_fast.size() == d_exact.size());
+  const double range_m = f.scenario.rig.camera.exact_fallback_range_m;
+  std::size_t hit = 0, differ = 0, far_differ = 0, near_differ = 0;
+  for (std::size_t i = 0; i < d_fast.size(); ++i) {
+    if (d_exact[i] > 0.0f) ++hit;
+    // 5 %: well above float rounding, well below a jump to another surface at a silhouette.
+    const bool same = (d_fast[i] == 0.0f) == (d_exact[i] == 0.0f) &&
+                      std::abs(d_fast[i] - d_exact[i]) <= 0.05f * std::max(d_fast[i], d_exact[i]);
+    if (same) continue;
+    ++differ;
+    if (std::min(d_fast[i], d_exact[i]) > 0.8 * range_m) ++far_differ;  // interpolated 1/z is within the samples
+    else ++near_differ;
+  }
+  INFO("pixels hit " << hit << ", differing by > 5 % " << differ << " (" << far_differ << " beyond ~the range, "
+                     << near_differ << " nearer)");
+  REQUIRE(hit > d_fast.size() / 4);
+  // Below 0.5 % of the hit pixels differ (the ambiguous rays are ~2 %, most interpolate well;
+  // measured 0.12 %, so 0.5 % fails on a broken fallback, not on a scene change) ...
+  CHECK(static_cast<double>(differ) < 0.005 * static_cast<double>(hit));
+  // ... and nearer than the range every ray is exact (a pixel can only differ where one of the
+  // two depths is beyond ~the range: the fallback decision uses the interpolated depth).
+  CHECK(near_differ == 0);
 }
 
 TEST_CASE("camera: a day image of sim-test-straight offers enough corners for tracking", "[sim][camera]") {

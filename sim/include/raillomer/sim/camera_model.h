@@ -12,8 +12,9 @@
 // into an internal undistorted pinhole image slightly wider than the output's field of view;
 // each output (distorted) pixel's exact ray (unproject(), precomputed) is then intersected with
 // the triangles sampled around it (ambiguous rays, ~2 %, are cast into the view with
-// SceneView::castRay), so depthMap() is exact along every pixel's ray and a LiDAR point lands
-// on the surface it came from. Deferred shading per output pixel: procedural value-noise albedo
+// SceneView::castRay when nearer than exact_fallback_range_m, and beyond take the z-buffer's
+// interpolated depth), so depthMap() is exact along every pixel's ray a sampled triangle contains
+// (and every ray up to exact_fallback_range_m) and a LiDAR point lands on the surface it came from. Deferred shading per output pixel: procedural value-noise albedo
 // continuous in world coordinates (CameraTextureConfig, SurfaceProperties), Lambert lighting
 // (CameraLightingConfig), exposure, Gaussian noise, 8-bit quantization. Not modelled: shadows,
 // specular highlights, lens vignetting, rolling shutter; in a tunnel the outside seen through
@@ -112,6 +113,13 @@ struct CameraModelConfig {
   // Each side of the internal image is at most this multiple of the output's (strong barrel
   // distortion would otherwise need a huge pinhole image); its focal length shrinks to fit.
   double max_internal_scale = 3.0;
+  // Rays that no sampled triangle contains although the z-buffer is covered all around them
+  // (sub-pixel geometry: ~2 % of a railway frame) are ray-cast exactly into the view when the
+  // sampled depth is below this range, and beyond it take the z-buffer's interpolated depth and
+  // the nearest sample's surface (a BVH cast per such ray would be the costliest part of the
+  // image; at 40 m a pixel covers ~9 cm, so the interpolation error is below the LiDAR range
+  // noise seen there in pixels). 0 never casts, a huge value always does.
+  double exact_fallback_range_m = 15.0;
   CameraLightingConfig lighting;
   CameraTextureConfig texture;
 };
