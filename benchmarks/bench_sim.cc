@@ -23,6 +23,14 @@ raillomer::sim::Scenario preset(const char* name) {
       raillomer::sim::resolveScenarioPath(name, raillomer::sim::defaultConfigDir()));
 }
 
+// CPU time of the whole process (all threads), s.
+double processCpuS() {
+  struct rusage u {};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 double peakRssMiB() {
   struct rusage u {};
   getrusage(RUSAGE_SELF, &u);
@@ -33,6 +41,7 @@ void streamPreset(benchmark::State& state, const char* name, bool with_ground_tr
                   raillomer::sim::SensorSelection sensors = {}) {
   const raillomer::sim::Scenario scenario = preset(name);
   double simulated_s = 0.0, wall_s = 0.0;
+  const double cpu0 = processCpuS();
   std::size_t messages = 0, lidar_points = 0, frames = 0, images = 0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -56,6 +65,12 @@ void streamPreset(benchmark::State& state, const char* name, bool with_ground_tr
     simulated_s += stream.world().profile().duration();
   }
   state.counters["real_time_factor"] = simulated_s / wall_s;
+  // Simulated seconds per CPU-second of all threads, divided by the 2 cores: the real-time factor
+  // the run reaches on an otherwise idle 2-core machine if its threads keep both cores busy
+  // (equal to real_time_factor when they do and nothing else runs; higher under load).
+  const double cpu_s = processCpuS() - cpu0;
+  state.counters["cpu_s_per_sim_s"] = cpu_s / simulated_s;
+  state.counters["rtf_2core_cpu_bound"] = simulated_s / (cpu_s / 2.0);
   state.counters["simulated_s"] = simulated_s / static_cast<double>(state.iterations());
   state.counters["messages"] = static_cast<double>(messages) / static_cast<double>(state.iterations());
   const double n = static_cast<double>(state.iterations());

@@ -74,7 +74,7 @@ lidar:
     max_neighbour_angle_deg: 1.0
     range_jump_ratio: 0.1
     grazing_spacing_ratio: 5.0
-    depth_edges_are_edges: true
+    depth_edges_are_edges: false       # the near side of a range jump is a silhouette that moves with the viewpoint: it pulls scan-to-map registration back towards the map (ratio 0.9857 -> 0.9952 of the true motion on sim-test-tunnel; docs/olis.md)
     edge_min_residual_m: 0.06
     plane_max_residual_m: 0.03
     spatial_neighbours: 20
