@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "nav_state_blocks.h"
 #include "raillomer/eval/alignment.h"
 #include "raillomer/eval/metrics.h"
 #include "raillomer/factors/gnss_preintegrated.h"
@@ -66,16 +67,15 @@ class OdometerInterpolator {
 };
 
 KeyframeEstimate readState(const Values& values, std::uint64_t i, double t, bool odometer) {
+  const detail::NavState n = detail::readNavState(values, i, odometer);
   KeyframeEstimate e;
   e.t = t;
-  const Eigen::Isometry3d T = values.pose(X(i));
-  e.p_w_b = T.translation();
-  e.q_w_b = Eigen::Quaterniond(T.rotation()).normalized();
-  e.v_w = values.vector(V(i));
-  const Eigen::VectorXd b = values.vector(B(i));
-  e.accel_bias = b.head<3>();
-  e.gyro_bias = b.tail<3>();
-  e.odom_scale = odometer ? values.vector(C(i))[0] : 1.0;
+  e.p_w_b = n.T_w_b.translation();
+  e.q_w_b = Eigen::Quaterniond(n.T_w_b.rotation()).normalized();
+  e.v_w = n.v_w;
+  e.accel_bias = n.accel_bias;
+  e.gyro_bias = n.gyro_bias;
+  e.odom_scale = n.odom_scale;
   return e;
 }
 
@@ -131,17 +131,7 @@ InertialGnssResult runInertialGnss(const InertialGnssRig& rig, const InitialStat
   std::vector<double> kf_time;  // by keyframe id
 
   auto addStateBlocks = [&](std::uint64_t i, const Eigen::Isometry3d& T, const Eigen::Vector3d& v, const Vector6d& b,
-                            double c) {
-    window.addVariable(X(i), poseToAmbient(T), manifolds::pose());
-    window.addVariable(V(i), v, manifolds::vector(3));
-    window.addVariable(B(i), b, manifolds::vector(6));
-    std::vector<Key> keys{X(i), V(i), B(i)};
-    if (odo) {
-      window.addVariable(C(i), Eigen::VectorXd::Constant(1, c), manifolds::vector(1));
-      keys.push_back(C(i));
-    }
-    window.addState(i, keys);
-  };
+                            double c) { detail::addNavState(window, i, T, v, b, c, odo); };
 
   // Keyframe 0 and its prior.
   Sample last = sampleAt(s0);

@@ -14,6 +14,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "nav_state_blocks.h"
 #include "raillomer/factors/imu_odom_factor.h"
 #include "raillomer/factors/preintegrated_imu_odom.h"
 #include "raillomer/factors/rail_plane.h"
@@ -366,28 +367,19 @@ Olis::Impl::LidarResult Olis::Impl::frontEnd(const io::LidarFrame& f, const Eige
 
 void Olis::Impl::addStateBlocks(std::uint64_t i, const Eigen::Isometry3d& T, const Eigen::Vector3d& v,
                                 const Vector6d& b, double c) {
-  window->addVariable(X(i), poseToAmbient(T), manifolds::pose());
-  window->addVariable(V(i), v, manifolds::vector(3));
-  window->addVariable(B(i), b, manifolds::vector(6));
-  std::vector<Key> keys{X(i), V(i), B(i)};
-  if (odo) {
-    window->addVariable(C(i), Eigen::VectorXd::Constant(1, c), manifolds::vector(1));
-    keys.push_back(C(i));
-  }
-  window->addState(i, keys);
+  detail::addNavState(*window, i, T, v, b, c, odo);
 }
 
 OlisStateEstimate Olis::Impl::readState(std::uint64_t i) const {
-  const Values& values = window->values();
+  const detail::NavState n = detail::readNavState(window->values(), i, odo);
   OlisStateEstimate e;
   e.t = info.at(i).t;
   e.keyframe = info.at(i).keyframe;
-  e.T_w_b = values.pose(X(i));
-  e.v_w = values.vector(V(i));
-  const Eigen::VectorXd b = values.vector(B(i));
-  e.accel_bias = b.head<3>();
-  e.gyro_bias = b.tail<3>();
-  e.odom_scale = odo ? values.vector(C(i))[0] : 1.0;
+  e.T_w_b = n.T_w_b;
+  e.v_w = n.v_w;
+  e.accel_bias = n.accel_bias;
+  e.gyro_bias = n.gyro_bias;
+  e.odom_scale = n.odom_scale;
   return e;
 }
 

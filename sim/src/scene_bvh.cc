@@ -260,6 +260,18 @@ bool SceneTile::intersect(const Eigen::Vector3d& origin_w, const Eigen::Vector3d
   int sp = 0;
   std::uint32_t current = 0;
   if (slab(nodes_[0].bmin, nodes_[0].bmax, o, inv, t_best) == std::numeric_limits<float>::infinity()) return false;
+  // Pops stacked subtrees until one may still hold a hit nearer than the best so far; false when
+  // the stack runs out (the traversal is done).
+  auto popNearer = [&]() {
+    while (sp > 0) {
+      const Entry e = stack[--sp];
+      if (e.t_near <= t_best) {
+        current = e.node;
+        return true;
+      }
+    }
+    return false;
+  };
   for (;;) {
     const Node& node = nodes_[current];
     if (node.count > 0) {
@@ -283,16 +295,7 @@ bool SceneTile::intersect(const Eigen::Vector3d& origin_w, const Eigen::Vector3d
           best = i;
         }
       }
-      bool found = false;
-      while (sp > 0) {
-        const Entry e = stack[--sp];
-        if (e.t_near <= t_best) {
-          current = e.node;
-          found = true;
-          break;
-        }
-      }
-      if (!found) break;
+      if (!popNearer()) break;
       continue;
     }
     const std::uint32_t l = node.first, r = node.first + 1;
@@ -300,16 +303,7 @@ bool SceneTile::intersect(const Eigen::Vector3d& origin_w, const Eigen::Vector3d
     const float tr = slab(nodes_[r].bmin, nodes_[r].bmax, o, inv, t_best);
     const float kInf = std::numeric_limits<float>::infinity();
     if (tl == kInf && tr == kInf) {
-      bool found = false;
-      while (sp > 0) {
-        const Entry e = stack[--sp];
-        if (e.t_near <= t_best) {
-          current = e.node;
-          found = true;
-          break;
-        }
-      }
-      if (!found) break;
+      if (!popNearer()) break;
     } else if (tl == kInf) {
       current = r;
     } else if (tr == kInf) {
