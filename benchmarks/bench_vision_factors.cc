@@ -4,7 +4,10 @@
 // Jacobians. The functors (autodiff_vision.h) are checked equal to the factors' residuals in
 // tests/factors/test_<name>.cc. Run from a Release build:
 //   bench_vision_factors --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
+#include <algorithm>
+#include <cmath>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -12,10 +15,12 @@
 
 #include "autodiff_vision.h"
 #include "raillomer/factors/depth_prior.h"
+#include "raillomer/factors/lidar_depth.h"
 #include "raillomer/factors/vanishing_point.h"
 #include "raillomer/factors/visual_line.h"
 #include "raillomer/factors/visual_point.h"
 #include "raillomer/graph/ceres_adapter.h"
+#include "raillomer/graph/manifold.h"
 #include "raillomer/graph/so3.h"
 #include "raillomer/graph/values.h"
 
@@ -39,6 +44,7 @@ struct Fixture {
   Eigen::Vector3d p_w;
   double rho;
   Eigen::Vector2d uv_a, uv_j;
+  double lidar_depth_j;  // the point's LiDAR z-depth in camera j, m (0.1 m off the truth)
   Eigen::Matrix<double, 5, 1> line;
   Eigen::Vector2d s_uv, e_uv;
   Eigen::Vector3d n_w, n_c;
@@ -59,6 +65,7 @@ struct Fixture {
     p_w = T_w_a * T_b_c * p_ca;
     const Eigen::Vector3d p_cj = (T_w_j * T_b_c).inverse() * p_w;
     uv_j = p_cj.head<2>() / p_cj.z() + Eigen::Vector2d(1e-3, -2e-3);
+    lidar_depth_j = p_cj.z() + 0.1;
     const Eigen::Isometry3d T_c_w = (T_w_j * T_b_c).inverse();
     const Eigen::Vector3d a_w = T_w_j * Eigen::Vector3d(10.0, 3.0, 5.0);
     const Eigen::Vector3d b_w = T_w_j * Eigen::Vector3d(40.0, 3.2, 5.3);
@@ -74,6 +81,77 @@ struct Fixture {
 const Fixture& fixture() {
   static const Fixture f;
   return f;
+}
+
+// The LidarDepthFactor residual as a templated functor on the same ambient blocks (pose 7,
+// pose 7, rho 1), fixed extrinsic: r = rho / z_j - 1 / d_j with the same cheirality clamp
+// z_j = max(h_z, c |h|). BM_LidarDepth_AutoDiff checks it equal to the factor before timing.
+struct LidarDepthAutoDiff {
+  LidarDepthAutoDiff(const Eigen::Vector2d& uv_anchor, double depth_m, const Eigen::Isometry3d& T_b_c,
+                     double min_cos_off_axis)
+      : u_a(uv_anchor.x(), uv_anchor.y(), 1.0),
+        inv_depth(1.0 / depth_m),
+        R_b_c(T_b_c.rotation()),
+        t_b_c(T_b_c.translation()),
+        c(min_cos_off_axis) {}
+
+  template <typename T>
+  bool operator()(const T* x_a, const T* x_j, const T* rho_p, T* r) const {
+    using std::sqrt;
+    using Vec3 = Eigen::Matrix<T, 3, 1>;
+    const T rho = rho_p[0];
+    const Eigen::Map<const Vec3> p_w_a(x_a);
+    const Eigen::Map<const Vec3> p_w_j(x_j);
+    const Vec3 t = t_b_c.cast<T>();
+    const Vec3 g_ba = R_b_c.cast<T>() * u_a.cast<T>() + rho * t;
+    const Vec3 g_w = raillomer::bench::rotationOf(x_a + 3) * g_ba + rho * (p_w_a - p_w_j);
+    const Vec3 h = R_b_c.transpose().cast<T>() * (raillomer::bench::rotationOf(x_j + 3).transpose() * g_w - rho * t);
+    const T z_min = T(c) * sqrt(h.squaredNorm());
+    const T z = h.z() >= z_min ? h.z() : z_min;
+    r[0] = rho / z - T(inv_depth);
+    return true;
+  }
+
+  Eigen::Vector3d u_a;
+  double inv_depth;
+  Eigen::Matrix3d R_b_c;
+  Eigen::Vector3d t_b_c;
+  double c;
+};
+
+// Empty when both cost functions give the same residual and the same Jacobians in the tangent
+// space Ceres works in (ambient Jacobian times the block's PlusJacobian: the AutoDiff ambient
+// Jacobian, taken through the raw quaternion coordinates, differs from ours along the
+// quaternion's norm, which Ceres never moves), relative 1e-10 (the same arithmetic in a
+// different order, ~1e-15); else what differs.
+std::string compareCosts(const ceres::CostFunction& a, const ceres::CostFunction& b,
+                         const std::vector<const double*>& params, const std::vector<raillomer::ManifoldPtr>& manifolds) {
+  using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const int nr = a.num_residuals();
+  const int nb = static_cast<int>(manifolds.size());
+  std::vector<RowMat> ja(nb), jb(nb);
+  std::vector<double*> pa, pb;
+  for (int i = 0; i < nb; ++i) {
+    ja[i].setZero(nr, manifolds[i]->AmbientSize());
+    jb[i].setZero(nr, manifolds[i]->AmbientSize());
+    pa.push_back(ja[i].data());
+    pb.push_back(jb[i].data());
+  }
+  std::vector<double> ra(nr), rb(nr);
+  if (!a.Evaluate(params.data(), ra.data(), pa.data()) || !b.Evaluate(params.data(), rb.data(), pb.data()))
+    return "evaluation failed";
+  auto close = [](double x, double y) { return std::abs(x - y) <= 1e-10 * (1.0 + std::max(std::abs(x), std::abs(y))); };
+  for (int k = 0; k < nr; ++k)
+    if (!close(ra[k], rb[k])) return "residual " + std::to_string(k) + " differs";
+  for (int i = 0; i < nb; ++i) {
+    RowMat P(manifolds[i]->AmbientSize(), manifolds[i]->TangentSize());
+    if (!manifolds[i]->PlusJacobian(params[i], P.data())) return "PlusJacobian failed";
+    const RowMat ta = ja[i] * P, tb = jb[i] * P;
+    for (int r = 0; r < ta.rows(); ++r)
+      for (int c = 0; c < ta.cols(); ++c)
+        if (!close(ta(r, c), tb(r, c))) return "tangent Jacobian of block " + std::to_string(i) + " differs";
+  }
+  return "";
 }
 
 // Evaluates `cost` with all Jacobians in a loop. jac_sizes: residual_dim * ambient size per block.
@@ -138,6 +216,67 @@ void BM_DepthPrior_FactorOnly(benchmark::State& state) {
   }
 }
 
+// The same DepthPrior comparison with both cost functions called through a pointer the
+// compiler cannot see through, as Ceres calls them (a virtual call from its evaluator): in
+// BM_DepthPrior_AutoDiff the compiler knows the concrete type and inlines the whole AutoDiff
+// evaluation into the loop, which no solver ever does.
+void runCostOpaque(benchmark::State& state, const ceres::CostFunction& cost_ref,
+                   const std::vector<const double*>& params) {
+  const ceres::CostFunction* cost = &cost_ref;
+  benchmark::DoNotOptimize(cost);  // the dynamic type is unknown from here on
+  std::vector<std::vector<double>> jac;
+  for (const int n : cost->parameter_block_sizes()) jac.emplace_back(static_cast<size_t>(n * cost->num_residuals()));
+  std::vector<double*> jac_ptrs;
+  for (auto& j : jac) jac_ptrs.push_back(j.data());
+  std::vector<double> residual(static_cast<size_t>(cost->num_residuals()));
+  for (auto _ : state) {
+    const bool ok = cost->Evaluate(params.data(), residual.data(), jac_ptrs.data());
+    benchmark::DoNotOptimize(ok);
+    benchmark::DoNotOptimize(residual.data());
+    benchmark::DoNotOptimize(jac_ptrs.data());
+    benchmark::ClobberMemory();
+  }
+}
+
+void BM_DepthPrior_AnalyticVirtual(benchmark::State& state) {
+  const Fixture& fx = fixture();
+  const raillomer::FactorCostFunction cost(std::make_shared<raillomer::factors::DepthPriorFactor>(
+      L(0), 19.5, raillomer::factors::DepthPriorFactor::inverseDepthNoise(19.5, 0.05)));
+  runCostOpaque(state, cost, {&fx.rho});
+}
+
+void BM_DepthPrior_AutoDiffVirtual(benchmark::State& state) {
+  const Fixture& fx = fixture();
+  const ceres::AutoDiffCostFunction<raillomer::bench::DepthPriorAutoDiff, 1, 1> cost(
+      new raillomer::bench::DepthPriorAutoDiff(19.5));
+  runCostOpaque(state, cost, {&fx.rho});
+}
+
+void BM_LidarDepth_Analytic(benchmark::State& state) {
+  const Fixture& fx = fixture();
+  const raillomer::FactorCostFunction cost(std::make_shared<raillomer::factors::LidarDepthFactor>(
+      X(0), X(1), L(0), fx.uv_a, fx.lidar_depth_j, fx.T_b_c,
+      raillomer::factors::DepthPriorFactor::inverseDepthNoise(fx.lidar_depth_j, 0.05)));
+  runCost(state, cost, {fx.x_a.data(), fx.x_j.data(), &fx.rho});
+}
+
+void BM_LidarDepth_AutoDiff(benchmark::State& state) {
+  const Fixture& fx = fixture();
+  const ceres::AutoDiffCostFunction<LidarDepthAutoDiff, 1, 7, 7, 1> cost(new LidarDepthAutoDiff(
+      fx.uv_a, fx.lidar_depth_j, fx.T_b_c, raillomer::factors::LidarDepthOptions{}.min_cos_off_axis));
+  // Same residual and Jacobians as the factor (unwhitened: no noise model on either).
+  const raillomer::FactorCostFunction analytic(std::make_shared<raillomer::factors::LidarDepthFactor>(
+      X(0), X(1), L(0), fx.uv_a, fx.lidar_depth_j, fx.T_b_c, nullptr));
+  const std::string diff = compareCosts(analytic, cost, {fx.x_a.data(), fx.x_j.data(), &fx.rho},
+                                        {raillomer::manifolds::pose(), raillomer::manifolds::pose(),
+                                         raillomer::manifolds::vector(1)});
+  if (!diff.empty()) {
+    state.SkipWithError(("AutoDiff functor disagrees with LidarDepthFactor: " + diff).c_str());
+    return;
+  }
+  runCost(state, cost, {fx.x_a.data(), fx.x_j.data(), &fx.rho});
+}
+
 void BM_VisualLine_Analytic(benchmark::State& state) {
   const Fixture& fx = fixture();
   const raillomer::FactorCostFunction cost(std::make_shared<raillomer::factors::VisualLineFactor>(
@@ -173,6 +312,10 @@ BENCHMARK(BM_VisualPoint_AutoDiff);
 BENCHMARK(BM_DepthPrior_Analytic);
 BENCHMARK(BM_DepthPrior_AutoDiff);
 BENCHMARK(BM_DepthPrior_FactorOnly);
+BENCHMARK(BM_DepthPrior_AnalyticVirtual);
+BENCHMARK(BM_DepthPrior_AutoDiffVirtual);
+BENCHMARK(BM_LidarDepth_Analytic);
+BENCHMARK(BM_LidarDepth_AutoDiff);
 BENCHMARK(BM_VisualLine_Analytic);
 BENCHMARK(BM_VisualLine_AutoDiff);
 BENCHMARK(BM_VanishingPoint_Analytic);

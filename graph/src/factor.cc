@@ -32,10 +32,40 @@ bool Factor::evaluateWhitened(const double* const* parameters, double* residual,
   if (!evaluate(parameters, residual, jacobians)) return false;
   if (!noise_) return true;
   noise_->whitenResidual(residual);
-  if (jacobians) {
-    for (int i = 0; i < numBlocks(); ++i)
-      if (jacobians[i]) noise_->whitenJacobian(jacobians[i], tangentDim(i));
+  if (!jacobians) return true;
+  // A general R is applied once to all requested blocks side by side (one product instead of
+  // one per block, see NoiseModel::whitenJacobian) when they fit the stack buffer; otherwise,
+  // and for isotropic/diagonal noise (no product), block by block.
+  constexpr int kStackDoubles = 1024;  // 19 rows x 32 columns for the IMU factor: 608
+  int total = 0, requested = 0;
+  for (int i = 0; i < numBlocks(); ++i)
+    if (jacobians[i]) total += tangentDim(i), ++requested;
+  if (noise_->kind() == NoiseModel::Kind::SqrtInformation && requested > 1 && residual_dim_ * total <= kStackDoubles) {
+    double W[kStackDoubles];
+    const auto copy = [&](bool to_w) {
+      int offset = 0;
+      for (int i = 0; i < numBlocks(); ++i) {
+        if (!jacobians[i]) continue;
+        const int n = tangentDim(i);
+        for (int r = 0; r < residual_dim_; ++r)
+          for (int c = 0; c < n; ++c) {
+            double& w = W[r * total + offset + c];
+            double& j = jacobians[i][r * n + c];
+            if (to_w)
+              w = j;
+            else
+              j = w;
+          }
+        offset += n;
+      }
+    };
+    copy(true);
+    noise_->whitenJacobian(W, total);
+    copy(false);
+    return true;
   }
+  for (int i = 0; i < numBlocks(); ++i)
+    if (jacobians[i]) noise_->whitenJacobian(jacobians[i], tangentDim(i));
   return true;
 }
 

@@ -1,31 +1,142 @@
 #include "raillomer/graph/noise_model.h"
 
-#include <Eigen/Cholesky>
-#include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
 namespace raillomer {
 
-using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
 NoiseModel::NoiseModel(Kind kind, Eigen::MatrixXd R) : kind_(kind), dim_(static_cast<int>(R.rows())), R_(std::move(R)) {
-  if (kind_ != Kind::SqrtInformation) inv_sigmas_ = R_.diagonal();
-  lower_triangular_ = kind_ == Kind::SqrtInformation && R_.isLowerTriangular(0.0);
+  if (kind_ != Kind::SqrtInformation) {
+    inv_sigmas_ = R_.diagonal();
+    return;
+  }
+  structure_ = R_.isLowerTriangular(0.0) ? Structure::Lower
+               : R_.isUpperTriangular(0.0) ? Structure::Upper
+                                            : Structure::Dense;
+  R_row_major_.resize(static_cast<size_t>(dim_) * dim_);
+  for (int i = 0; i < dim_; ++i)
+    for (int k = 0; k < dim_; ++k) R_row_major_[static_cast<size_t>(i) * dim_ + k] = R_(i, k);
 }
 
 namespace {
-// Whitening must not allocate (it runs inside every factor evaluation): products go through a
-// per-thread scratch that grows once. A lower-triangular R (from covariance()) uses the
-// triangular product; a residual with such an R is whitened in place from the last row up
-// (row i needs entries k <= i, not yet overwritten).
-thread_local std::vector<double> t_whiten_scratch;  // grows to the largest product, never shrinks
+
+// The product R J (R dim x dim, J dim x cols, both row-major) is most of the cost of the big
+// factors (the IMU factor: 19x19 R times 32 Jacobian columns per evaluation). Row i of R J is
+// sum_k R_ik J_k: accumulated four rows of J per pass, so that the output row is loaded and
+// stored once per four rows of J, with the inner loop over contiguous columns (vectorized).
+//
+// In place for a triangular R: lower triangular, output rows from the last one up (row i reads
+// rows k <= i, none overwritten yet; row i itself is scaled by R_ii first, then the rows k < i
+// are added); upper triangular, from the first row down. A general R writes to `out`
+// (dim x cols), copied back at the end.
+//
+// On x86-64 (GCC/Clang) the kernel is compiled twice, for the baseline target and for AVX2+FMA
+// with contraction to FMA allowed, and the second runs when the CPU has both (checked once);
+// elsewhere the baseline build runs. Both compute R J to round-off.
+struct Product {
+  const double* R;  // row-major dim x dim
+  int dim;
+  int order;  // +1 lower triangular, -1 upper triangular, 0 general
+};
+
+#if defined(__GNUC__)
+#define RAILLOMER_ALWAYS_INLINE __attribute__((always_inline)) inline
+#else
+#define RAILLOMER_ALWAYS_INLINE inline
+#endif
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC push_options
+#pragma GCC optimize("fp-contract=fast")
+#endif
+
+// out[c] += sum_{k in [k_begin, k_end)} r[k] J[k, c] for c < cols. out is never one of the rows
+// read (in place, row i is excluded from its own range; the general path writes to scratch),
+// which is what __restrict promises. Always inlined, so that it is compiled for the target of
+// each clone of multiply().
+RAILLOMER_ALWAYS_INLINE void accumulateRow(double* __restrict out, const double* r, int k_begin, int k_end,
+                                           const double* J, int cols) {
+  const size_t stride = static_cast<size_t>(cols);
+  int k = k_begin;
+  for (; k + 4 <= k_end; k += 4) {
+    const double* __restrict a = J + static_cast<size_t>(k) * stride;
+    const double* __restrict b = a + stride;
+    const double* __restrict c = b + stride;
+    const double* __restrict d = c + stride;
+    const double va = r[k], vb = r[k + 1], vc = r[k + 2], vd = r[k + 3];
+    for (int col = 0; col < cols; ++col) out[col] += (va * a[col] + vb * b[col]) + (vc * c[col] + vd * d[col]);
+  }
+  for (; k + 2 <= k_end; k += 2) {
+    const double* __restrict a = J + static_cast<size_t>(k) * stride;
+    const double* __restrict b = a + stride;
+    const double va = r[k], vb = r[k + 1];
+    for (int col = 0; col < cols; ++col) out[col] += va * a[col] + vb * b[col];
+  }
+  for (; k < k_end; ++k) {
+    const double* __restrict a = J + static_cast<size_t>(k) * stride;
+    const double va = r[k];
+    for (int col = 0; col < cols; ++col) out[col] += va * a[col];
+  }
+}
+
+RAILLOMER_ALWAYS_INLINE void multiplyImpl(const Product& p, double* J, int cols, double* out) {
+  const int n = p.dim;
+  const size_t stride = static_cast<size_t>(cols);
+  if (p.order == 0) {
+    std::fill(out, out + static_cast<size_t>(n) * stride, 0.0);
+    for (int i = 0; i < n; ++i) accumulateRow(out + i * stride, p.R + static_cast<size_t>(i) * n, 0, n, J, cols);
+    std::copy(out, out + static_cast<size_t>(n) * stride, J);
+    return;
+  }
+  for (int step = 0; step < n; ++step) {
+    const int i = p.order > 0 ? n - 1 - step : step;
+    const double* r = p.R + static_cast<size_t>(i) * n;
+    double* row = J + i * stride;
+    const double d = r[i];
+    for (int c = 0; c < cols; ++c) row[c] *= d;
+    if (p.order > 0)
+      accumulateRow(row, r, 0, i, J, cols);
+    else
+      accumulateRow(row, r, i + 1, n, J, cols);
+  }
+}
+
+void multiplyBaseline(const Product& p, double* J, int cols, double* out) { multiplyImpl(p, J, cols, out); }
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define RAILLOMER_WHITEN_AVX2 1
+__attribute__((target("avx2,fma"))) void multiplyAvx2Fma(const Product& p, double* J, int cols, double* out) {
+  multiplyImpl(p, J, cols, out);
+}
+#endif
+
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC pop_options
+#endif
+#undef RAILLOMER_ALWAYS_INLINE
+
+void multiply(const Product& p, double* J, int cols, double* out) {
+#ifdef RAILLOMER_WHITEN_AVX2
+  static const bool avx2_fma = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  if (avx2_fma) return multiplyAvx2Fma(p, J, cols, out);
+#endif
+  multiplyBaseline(p, J, cols, out);
+}
+#undef RAILLOMER_WHITEN_AVX2
+
+// A general (non-triangular) R cannot be applied in place: its product goes through a
+// per-thread scratch that grows once to the largest product and is then reused.
+thread_local std::vector<double> t_whiten_scratch;
 double* scratch(size_t n) {
   if (t_whiten_scratch.size() < n) t_whiten_scratch.resize(n);
   return t_whiten_scratch.data();
 }
+
 }  // namespace
 
 std::shared_ptr<const NoiseModel> NoiseModel::isotropic(int dim, double sigma) {
@@ -76,32 +187,27 @@ Eigen::MatrixXd NoiseModel::covarianceMatrix() const {
   return info.inverse();
 }
 
-void NoiseModel::whitenResidual(double* r) const {
-  Eigen::Map<Eigen::VectorXd> v(r, dim_);
-  if (lower_triangular_) {
-    for (int i = dim_ - 1; i >= 0; --i) v[i] = R_.row(i).head(i + 1).dot(v.head(i + 1));
-  } else if (kind_ == Kind::SqrtInformation) {
-    Eigen::Map<Eigen::VectorXd> tmp(scratch(dim_), dim_);
-    tmp.noalias() = R_ * v;
-    v = tmp;
-  } else {
-    v.array() *= inv_sigmas_.array();
-  }
-}
+void NoiseModel::whitenResidual(double* r) const { whitenJacobian(r, 1); }
 
 void NoiseModel::whitenJacobian(double* J, int cols) const {
-  Eigen::Map<RowMat> M(J, dim_, cols);
-  if (lower_triangular_) {
-    Eigen::Map<RowMat> tmp(scratch(static_cast<size_t>(dim_) * cols), dim_, cols);
-    tmp.noalias() = R_.triangularView<Eigen::Lower>() * M;
-    M = tmp;
-  } else if (kind_ == Kind::SqrtInformation) {
-    Eigen::Map<RowMat> tmp(scratch(static_cast<size_t>(dim_) * cols), dim_, cols);
-    tmp.noalias() = R_ * M;
-    M = tmp;
-  } else {
-    M.array().colwise() *= inv_sigmas_.array();
+  if (cols <= 0) return;
+  const size_t n = static_cast<size_t>(cols);
+  if (kind_ == Kind::Isotropic) {
+    const double s = inv_sigmas_[0];
+    const size_t total = static_cast<size_t>(dim_) * n;
+    for (size_t k = 0; k < total; ++k) J[k] *= s;
+    return;
   }
+  if (kind_ == Kind::Diagonal) {
+    for (int i = 0; i < dim_; ++i) {
+      const double s = inv_sigmas_[i];
+      double* row = J + static_cast<size_t>(i) * n;
+      for (size_t c = 0; c < n; ++c) row[c] *= s;
+    }
+    return;
+  }
+  const Product p{R_row_major_.data(), dim_, structure_ == Structure::Lower ? 1 : structure_ == Structure::Upper ? -1 : 0};
+  multiply(p, J, cols, structure_ == Structure::Dense ? scratch(static_cast<size_t>(dim_) * n) : nullptr);
 }
 
 std::string NoiseModel::describe() const {

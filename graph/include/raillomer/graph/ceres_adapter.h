@@ -12,6 +12,14 @@
 // GradientChecker and any tool that trusts the manifold work unchanged. Residual and Jacobians
 // are whitened by the factor's noise model here; the robust kernel is handed to Ceres as a
 // LossFunction (see lossFunctionFor).
+//
+// Cost per Evaluate (it runs for every factor in every iteration): no heap allocation, and
+//  - all blocks Euclidean with isotropic/diagonal noise: the factor writes straight into Ceres'
+//    buffers, which are then scaled row by row (the whole fixed cost is two virtual calls);
+//  - a general square-root information R (e.g. the 19x19 triangular one of the IMU factor):
+//    all requested tangent Jacobian blocks are placed side by side in one residualDim x
+//    (sum of tangent dims) matrix and whitened in ONE product (NoiseModel::whitenJacobian),
+//    then mapped to ambient with fixed-size kernels for pose and rotation blocks.
 #include <memory>
 #include <vector>
 
@@ -28,9 +36,19 @@ class FactorCostFunction final : public ceres::CostFunction {
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
   const Factor& factor() const { return *factor_; }
 
+  // Which ambient map a block takes (chosen once, at construction).
+  enum class BlockKind { Euclidean, Pose, Rotation, OtherManifold };
+
  private:
+  struct Block {
+    BlockKind kind;
+    int tangent;  // tangent size
+    int ambient;  // ambient size
+  };
+  bool evaluateGeneral(double const* const* parameters, double* residuals, double** jacobians) const;
+
   std::shared_ptr<const Factor> factor_;
-  std::vector<int> block_kind_;  // 1 pose, 2 rotation, 0 other: picks a fixed-size ambient product
+  std::vector<Block> blocks_;
   bool all_euclidean_ = true;  // then ambient == tangent and Jacobians pass straight through
 };
 
