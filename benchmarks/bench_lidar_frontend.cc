@@ -3,17 +3,19 @@
 //  - BM_Deskew: motion model from 400 Hz IMU + odometer samples, then the per-point 6-DoF pose.
 //  - BM_FeaturesSequence / BM_FeaturesSpatial: edge and plane extraction (incl. voxel grid).
 //  - BM_VoxelDownsample: the hash grid alone on all points of the frame.
+//  - BM_FeaturesSequenceWorkspace / _2Threads: the same with the caller's FeatureWorkspace
+//    (the pipeline's way: no per-frame allocation), on 1 and 2 threads.
 //  - BM_Degeneracy: 6x6 information of ~2000 plane rows and its eigen-analysis.
+//  - BM_ScanToMap_DenseLm / _Ceres: scan-to-map registration of the box room's features
+//    against a 3-keyframe map from a guess 5 cm / 0.3 deg off, with the two pose solvers (the
+//    same result; RegistrationConfig::solver).
+//  - BM_Correspondences_Fresh / _Cached: one findCorrespondences pass after a 2 mm move, without
+//    and with the neighbour cache of the previous pass (the same correspondences).
 // Scene: the synthetic box room of tests/frontends/lidar/synthetic_scans.h (every slot returns),
 // 2 cm range noise, the sensor moving at 30 m/s. Run from a Release build:
 //   bench_lidar_frontend --benchmark_counters_tabular=true
-//
-// The benchmark needs raillomer::lidar: benchmarks/CMakeLists.txt links the libraries listed in
-// its foreach; until "lidar" is in that list this file compiles to an empty benchmark program
-// rather than breaking the build.
 #include <benchmark/benchmark.h>
 
-#if __has_include("raillomer/lidar/features.h")
 #include <vector>
 
 #include "../tests/frontends/lidar/synthetic_scans.h"
@@ -21,6 +23,7 @@
 #include "raillomer/lidar/deskew.h"
 #include "raillomer/lidar/features.h"
 #include "raillomer/lidar/preprocess.h"
+#include "raillomer/lidar/registration.h"
 #include "raillomer/lidar/voxel.h"
 
 namespace {
@@ -88,6 +91,31 @@ void features(benchmark::State& state, FeatureMethod method) {
   state.counters["edges"] = double(f.edges_l.size());
   state.counters["planes"] = double(f.planes_l.size());
 }
+PreprocessedFrame deskewedFrame() {
+  const PreprocessedFrame pre0 = preprocess(frame(), PreprocessConfig{});
+  const MotionModel model(bodySamples(), pre0.t, pre0.t + pre0.duration_s, Eigen::Isometry3d::Identity(),
+                          MotionModelConfig{});
+  return deskew(pre0, model);
+}
+
+void featuresWorkspace(benchmark::State& state, int threads) {
+  const PreprocessedFrame pre = deskewedFrame();
+  FeatureConfig c = lt::featureConfig();
+  c.threads = threads;
+  FeatureWorkspace ws;
+  FeatureSet f;
+  for (auto _ : state) {
+    f = extractFeatures(pre, c, &ws);
+    benchmark::DoNotOptimize(f);
+  }
+  state.counters["edges"] = double(f.edges_l.size());
+  state.counters["planes"] = double(f.planes_l.size());
+}
+void BM_FeaturesSequenceWorkspace(benchmark::State& state) { featuresWorkspace(state, 1); }
+void BM_FeaturesSequenceWorkspace2Threads(benchmark::State& state) { featuresWorkspace(state, 2); }
+BENCHMARK(BM_FeaturesSequenceWorkspace)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FeaturesSequenceWorkspace2Threads)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_FeaturesSequence(benchmark::State& state) { features(state, FeatureMethod::kSequence); }
 void BM_FeaturesSpatial(benchmark::State& state) { features(state, FeatureMethod::kSpatial); }
 BENCHMARK(BM_FeaturesSequence)->Unit(benchmark::kMillisecond);
@@ -121,7 +149,92 @@ void BM_Degeneracy(benchmark::State& state) {
 }
 BENCHMARK(BM_Degeneracy)->Unit(benchmark::kMicrosecond);
 
+// Features of the box room seen from x = 0, 0.5, 1.0 m (the map, in W = the first L) and from
+// x = 1.5 m (the scan, in its L).
+struct RegistrationCase {
+  LocalMap map;
+  std::vector<Eigen::Vector3d> edges_l, planes_l;
+  Eigen::Isometry3d T_w_l = Eigen::Isometry3d::Identity();
+};
+const RegistrationCase& registrationCase() {
+  static const RegistrationCase rc = [] {
+    RegistrationCase r;
+    FeatureConfig fc = lt::featureConfig();
+    auto featuresAt = [&](double x, std::vector<Eigen::Vector3d>* e, std::vector<Eigen::Vector3d>* p) {
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.translation().x() = x;
+      lt::ScanConfig c;
+      c.range_noise_m = 0.02;
+      c.seed = std::uint64_t(1 + 10 * x);
+      const FeatureSet f = extractFeatures(preprocess(lt::scan(lt::boxRoom(), lt::staticPose(T), 0.0, c),
+                                                      PreprocessConfig{}), fc);
+      for (const auto& q : f.edges_l) e->push_back(q.cast<double>());
+      for (const auto& q : f.planes_l) p->push_back(q.cast<double>());
+      return T;
+    };
+    for (int k = 0; k < 3; ++k) {
+      std::vector<Eigen::Vector3d> e, p;
+      const Eigen::Isometry3d T = featuresAt(0.5 * k, &e, &p);
+      for (auto& q : e) q = T * q;
+      for (auto& q : p) q = T * q;
+      r.map.insertKeyframe(std::uint64_t(k), e, p);
+    }
+    r.T_w_l = featuresAt(1.5, &r.edges_l, &r.planes_l);
+    return r;
+  }();
+  return rc;
+}
+
+Eigen::Isometry3d offGuess(const Eigen::Isometry3d& T) {
+  Eigen::Isometry3d g = T;
+  g.translation() += Eigen::Vector3d(0.05, -0.02, 0.01);
+  g.linear() = T.linear() * Eigen::AngleAxisd(0.3 * 3.14159265358979 / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return g;
+}
+
+void scanToMap(benchmark::State& state, const char* solver) {
+  const RegistrationCase& rc = registrationCase();
+  RegistrationConfig cfg;
+  cfg.solver = solver;
+  RegistrationResult r;
+  for (auto _ : state) {
+    r = registerScanToMap(rc.map, rc.edges_l, rc.planes_l, offGuess(rc.T_w_l), Eigen::Isometry3d::Identity(), cfg);
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["outer"] = double(r.outer_iterations);
+  state.counters["correspondences"] = double(r.num_edges + r.num_planes);
+  state.counters["error_mm"] = 1e3 * (r.T_w_b.translation() - rc.T_w_l.translation()).norm();
+}
+void BM_ScanToMap_DenseLm(benchmark::State& state) { scanToMap(state, "dense_lm"); }
+void BM_ScanToMap_Ceres(benchmark::State& state) { scanToMap(state, "ceres"); }
+BENCHMARK(BM_ScanToMap_DenseLm)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ScanToMap_Ceres)->Unit(benchmark::kMillisecond);
+
+void correspondences(benchmark::State& state, bool cached) {
+  const RegistrationCase& rc = registrationCase();
+  const CorrespondenceConfig cfg;
+  Eigen::Isometry3d moved = rc.T_w_l;
+  moved.translation() += Eigen::Vector3d(0.002, 0.0, 0.0);
+  CorrespondenceSearch search;
+  Correspondences c;
+  for (auto _ : state) {
+    state.PauseTiming();
+    search = CorrespondenceSearch();
+    benchmark::DoNotOptimize(findCorrespondences(rc.map, rc.edges_l, rc.planes_l, rc.T_w_l,
+                                                 Eigen::Isometry3d::Identity(), cfg, &search));
+    state.ResumeTiming();
+    c = findCorrespondences(rc.map, rc.edges_l, rc.planes_l, moved, Eigen::Isometry3d::Identity(), cfg,
+                            cached ? &search : nullptr);
+    benchmark::DoNotOptimize(c);
+  }
+  state.counters["queries"] = double(rc.edges_l.size() + rc.planes_l.size());
+  state.counters["reused"] = double(search.stats().reused);
+}
+void BM_Correspondences_Fresh(benchmark::State& state) { correspondences(state, false); }
+void BM_Correspondences_Cached(benchmark::State& state) { correspondences(state, true); }
+BENCHMARK(BM_Correspondences_Fresh)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Correspondences_Cached)->Unit(benchmark::kMicrosecond);
+
 }  // namespace
-#endif
 
 BENCHMARK_MAIN();

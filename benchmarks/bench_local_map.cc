@@ -6,10 +6,7 @@
 //   BM_Query5NN_*  one 5-NN query of a plane feature near the map (paid per feature and per
 //                  outer registration iteration: ~2-3 k features x 5-15 iterations per scan)
 //   BM_Keyframe_*  one slide + 10000 queries (a keyframe's total)
-// Needs raillomer::lidar and PCL's kdtree (see benchmarks/CMakeLists.txt); without them the
-// program only says so.
-#if __has_include("raillomer/lidar/local_map.h") && __has_include(<pcl/kdtree/kdtree_flann.h>)
-
+// Links raillomer::lidar and PCL's kdtree (benchmarks/CMakeLists.txt).
 #include <deque>
 #include <random>
 #include <vector>
@@ -229,16 +226,3 @@ BENCHMARK(BM_Keyframe_PerKeyframeTrees)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Keyframe_DynamicTree)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();
-
-#else  // built without raillomer::lidar or PCL on the include path
-
-#include <cstdio>
-
-int main() {
-  std::fprintf(stderr,
-               "bench_local_map: built without raillomer::lidar and PCL's kdtree; link them in "
-               "benchmarks/CMakeLists.txt to run it\n");
-  return 1;
-}
-
-#endif

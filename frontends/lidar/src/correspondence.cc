@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include <Eigen/Eigenvalues>
@@ -183,19 +184,90 @@ std::string CorrespondenceStats::summary() const {
   return os.str();
 }
 
+void CorrespondenceSearch::bind(const LocalMap& map, std::size_t num_edges, std::size_t num_planes, int k) {
+  if (map_ != &map || revision_ != map.revision() || k_ != k) {
+    map_ = &map;
+    revision_ = map.revision();
+    k_ = k;
+    m_ = std::min(LocalMap::kMaxNeighbors, kCandidateFactor * k);
+    entries_[0].clear();
+    entries_[1].clear();
+  }
+  // Entries beyond the old sizes start empty; a different feature set at the same indices is
+  // harmless: the certificate depends only on where the search was made.
+  entries_[0].resize(num_edges);
+  entries_[1].resize(num_planes);
+  candidates_[0].resize(num_edges * std::size_t(m_));
+  candidates_[1].resize(num_planes * std::size_t(m_));
+}
+
+int CorrespondenceSearch::kNearest(const LocalMap& map, FeatureKind kind, std::size_t index,
+                                   const Eigen::Vector3d& q_w, int k, MapNeighbor* out) {
+  const int kind_index = kind == FeatureKind::Edge ? 0 : 1;
+  Entry& e = entries_[kind_index][index];
+  MapNeighbor* candidates = candidates_[kind_index].data() + index * std::size_t(m_);
+  if (e.count >= k) {
+    const double delta = (q_w - e.q_w).norm();
+    // The same distance as the k-d tree computes (sum over x, y, z of (q - p)^2, in order) for
+    // every candidate, insertion-sorted; an exact tie at or before the k-th leaves the tree's
+    // order open: search instead.
+    MapNeighbor sorted[LocalMap::kMaxNeighbors];
+    for (int i = 0; i < e.count; ++i) {
+      MapNeighbor m = candidates[i];
+      double sq = 0.0;
+      for (int d = 0; d < 3; ++d) {
+        const double diff = q_w[d] - m.p_w[d];
+        sq += diff * diff;
+      }
+      m.sq_dist_m2 = sq;
+      int j = i;
+      while (j > 0 && sorted[j - 1].sq_dist_m2 > sq) {
+        sorted[j] = sorted[j - 1];
+        --j;
+      }
+      sorted[j] = m;
+    }
+    bool tie = false;
+    for (int i = 0; i < k && i + 1 < e.count; ++i) tie = tie || sorted[i].sq_dist_m2 == sorted[i + 1].sq_dist_m2;
+    // 1e-9 m: far above the rounding of distances of metres, far below any real gap.
+    constexpr double kMarginM = 1e-9;
+    if (!tie && std::sqrt(sorted[k - 1].sq_dist_m2) + delta + kMarginM < e.far_m) {
+      for (int i = 0; i < k; ++i) out[i] = sorted[i];
+      ++stats_.reused;
+      return k;
+    }
+  }
+  ++stats_.searches;
+  const int m = m_;
+  const int n = map.kNearest(kind, q_w, m, candidates);
+  for (int i = 0; i < std::min(n, k); ++i) out[i] = candidates[i];
+  e.q_w = q_w;
+  e.count = n;
+  // Every other map point is at least as far as the farthest candidate; with fewer points than
+  // asked for, the candidates are the whole map.
+  e.far_m = n == m ? std::sqrt(candidates[n - 1].sq_dist_m2) : std::numeric_limits<double>::infinity();
+  return std::min(n, k);
+}
+
 Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen::Vector3d>& edges_l,
                                     const std::vector<Eigen::Vector3d>& planes_l, const Eigen::Isometry3d& T_w_b,
-                                    const Eigen::Isometry3d& T_b_l, const CorrespondenceConfig& config) {
+                                    const Eigen::Isometry3d& T_b_l, const CorrespondenceConfig& config,
+                                    CorrespondenceSearch* search) {
   validate(config);
   const Eigen::Isometry3d T_w_l = T_w_b * T_b_l;
   const int k = config.num_neighbors;
+  if (search) search->bind(map, edges_l.size(), planes_l.size(), k);
+  auto nearest = [&](FeatureKind kind, std::size_t index, const Eigen::Vector3d& q_w, MapNeighbor* out) {
+    return search ? search->kNearest(map, kind, index, q_w, k, out) : map.kNearest(kind, q_w, k, out);
+  };
   MapNeighbor nb[LocalMap::kMaxNeighbors];
   Correspondences out;
   out.edges.reserve(edges_l.size());
   out.planes.reserve(planes_l.size());
-  for (const Eigen::Vector3d& p_l : edges_l) {
+  for (std::size_t qi = 0; qi < edges_l.size(); ++qi) {
+    const Eigen::Vector3d& p_l = edges_l[qi];
     ++out.stats.edge_queries;
-    const int n = map.kNearest(FeatureKind::Edge, T_w_l * p_l, k, nb);
+    const int n = nearest(FeatureKind::Edge, qi, T_w_l * p_l, nb);
     const LineFit fit = fitLine(nb, n, config);
     if (fit.status != FitStatus::Ok) {
       ++out.stats.edge_rejected[statusIndex(fit.status)];
@@ -205,9 +277,10 @@ Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen
     out.edges.push_back({p_l, fit.centroid_w - half * fit.direction_w, fit.centroid_w + half * fit.direction_w});
     ++out.stats.edge_accepted;
   }
-  for (const Eigen::Vector3d& p_l : planes_l) {
+  for (std::size_t qi = 0; qi < planes_l.size(); ++qi) {
+    const Eigen::Vector3d& p_l = planes_l[qi];
     ++out.stats.plane_queries;
-    const int n = map.kNearest(FeatureKind::Plane, T_w_l * p_l, k, nb);
+    const int n = nearest(FeatureKind::Plane, qi, T_w_l * p_l, nb);
     const PlaneFit fit = fitPlane(nb, n, config);
     if (fit.status != FitStatus::Ok) {
       ++out.stats.plane_rejected[statusIndex(fit.status)];

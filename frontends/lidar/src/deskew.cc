@@ -84,7 +84,36 @@ MotionModel::MotionModel(const std::vector<BodyMotionSample>& samples, double t_
     knot_p_.push_back(p);
     knot_q_.push_back((q * so3::expQuat<double>(dt * w)).normalized());
   }
+  knot_dot_.assign(knot_q_.size(), 1.0);
+  knot_theta_.assign(knot_q_.size(), 0.0);
+  knot_sin_theta_.assign(knot_q_.size(), 0.0);
+  const double one = 1.0 - Eigen::NumTraits<double>::epsilon();  // Eigen's slerp threshold
+  for (std::size_t k = 1; k < knot_q_.size(); ++k) {
+    knot_dot_[k] = knot_q_[k - 1].dot(knot_q_[k]);
+    const double abs_d = std::abs(knot_dot_[k]);
+    if (abs_d < one) {
+      knot_theta_[k] = std::acos(abs_d);
+      knot_sin_theta_[k] = std::sin(knot_theta_[k]);
+    }
+  }
   setReferenceTime(t_end);
+}
+
+Eigen::Quaterniond MotionModel::slerpKnots(std::size_t k, double alpha) const {
+  // The steps of Eigen::QuaternionBase::slerp (Eigen 3.4), with theta and sin(theta) precomputed.
+  const double one = 1.0 - Eigen::NumTraits<double>::epsilon();
+  const double d = knot_dot_[k];
+  double scale0, scale1;
+  if (std::abs(d) >= one) {
+    scale0 = 1.0 - alpha;
+    scale1 = alpha;
+  } else {
+    const double theta = knot_theta_[k], sin_theta = knot_sin_theta_[k];
+    scale0 = std::sin((1.0 - alpha) * theta) / sin_theta;
+    scale1 = std::sin(alpha * theta) / sin_theta;
+  }
+  if (d < 0.0) scale1 = -scale1;
+  return Eigen::Quaterniond(scale0 * knot_q_[k - 1].coeffs() + scale1 * knot_q_[k].coeffs());
 }
 
 void MotionModel::setReferenceTime(double t_ref) {
@@ -102,9 +131,32 @@ Eigen::Isometry3d MotionModel::T_b0_b(double t) const {
   std::size_t k = static_cast<std::size_t>(std::upper_bound(knot_t_.begin(), knot_t_.end(), t) - knot_t_.begin());
   k = std::clamp<std::size_t>(k, 1, knot_t_.size() - 1);
   const double alpha = (t - knot_t_[k - 1]) / (knot_t_[k] - knot_t_[k - 1]);
-  T.linear() = knot_q_[k - 1].slerp(alpha, knot_q_[k]).toRotationMatrix();
+  T.linear() = slerpKnots(k, alpha).toRotationMatrix();
   if (!rotation_only_) T.translation() = (1.0 - alpha) * knot_p_[k - 1] + alpha * knot_p_[k];
   return T;
+}
+
+void MotionModel::deskewInPlace(double frame_t, std::vector<io::LidarPoint>* points) const {
+  // T_lref_l(t) = T_l_b T_bref_b0 T_b0_b(t) T_b_l: the outer factors once, T_b0_b per point.
+  const Eigen::Isometry3d T_lref_b0 = T_l_b_ * T_bref_b0_;
+  const Eigen::Matrix3d R_a = T_lref_b0.linear(), R_c = T_b_l_.linear();
+  const Eigen::Vector3d t_a = T_lref_b0.translation(), t_c = T_b_l_.translation();
+  const bool moving = knot_t_.size() > 1;
+  for (io::LidarPoint& p : *points) {
+    Eigen::Vector3d q_b = R_c * Eigen::Vector3d(p.x, p.y, p.z) + t_c;
+    if (moving) {
+      const double t = std::clamp(frame_t + double(p.time_offset_s), t_begin_, t_end_);
+      std::size_t k = static_cast<std::size_t>(std::upper_bound(knot_t_.begin(), knot_t_.end(), t) - knot_t_.begin());
+      k = std::clamp<std::size_t>(k, 1, knot_t_.size() - 1);
+      const double alpha = (t - knot_t_[k - 1]) / (knot_t_[k] - knot_t_[k - 1]);
+      q_b = slerpKnots(k, alpha).toRotationMatrix() * q_b;
+      if (!rotation_only_) q_b += (1.0 - alpha) * knot_p_[k - 1] + alpha * knot_p_[k];
+    }
+    const Eigen::Vector3d q = R_a * q_b + t_a;
+    p.x = static_cast<float>(q.x());
+    p.y = static_cast<float>(q.y());
+    p.z = static_cast<float>(q.z());
+  }
 }
 
 Eigen::Isometry3d MotionModel::T_bref_b(double t) const { return T_bref_b0_ * T_b0_b(t); }
@@ -185,15 +237,9 @@ std::vector<BodyMotionSample> bodySamplesFromImuVelocity(const std::vector<io::I
 std::vector<io::LidarPoint> deskewPoints(const std::vector<io::LidarPoint>& points, double frame_t,
                                          const MotionModel& model) {
   std::vector<io::LidarPoint> out(points);
-  // Points come in time order, so a pose per knot interval would do; the per-point pose keeps
-  // the exact per-point time and costs one slerp (~50 ns), negligible beside feature extraction.
-  for (io::LidarPoint& p : out) {
-    const Eigen::Isometry3d T = model.T_lref_l(frame_t + double(p.time_offset_s));
-    const Eigen::Vector3d q = T * Eigen::Vector3d(p.x, p.y, p.z);
-    p.x = static_cast<float>(q.x());
-    p.y = static_cast<float>(q.y());
-    p.z = static_cast<float>(q.z());
-  }
+  // The per-point pose keeps the exact per-point time; the slerp's angle is cached per knot
+  // interval and the constant factors are multiplied once (~25 ns per point).
+  model.deskewInPlace(frame_t, &out);
   return out;
 }
 

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <limits>
 #include <numeric>
+#include <stdexcept>
+#include <thread>
 
 #include <Eigen/Eigenvalues>
 #include <nanoflann.hpp>
@@ -17,6 +19,10 @@ namespace raillomer::lidar {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+// Most threads FeatureConfig::threads accepts (the per-chunk accumulators live on the stack).
+constexpr int kMaxThreads = 16;
+// Fewest points per thread worth a thread start (~20-50 us against ~0.1 us of work per point).
+constexpr std::size_t kMinPointsPerThread = 2000;
 
 void requirePositive(double v, const std::string& source, const std::string& key) {
   if (!(std::isfinite(v) && v > 0.0)) throw ConfigError(source, 0, key, "a finite value > 0", std::to_string(v));
@@ -32,29 +38,105 @@ double beamAngle(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
   return std::atan2(double(a.cross(b).norm()), double(a.dot(b)));
 }
 
+// Runs f(begin, end, chunk) over [0, n) cut into `threads` contiguous chunks, chunk 0 on the
+// calling thread and the others on threads started here (joined before returning). f must not
+// throw and must write only to its own indices or its own chunk's accumulators.
+template <class F>
+void forChunks(std::size_t n, int threads, F&& f) {
+  const std::size_t chunks = std::size_t(std::max(1, threads));
+  if (chunks == 1 || n < kMinPointsPerThread * chunks) {
+    f(std::size_t(0), n, std::size_t(0));
+    return;
+  }
+  std::vector<std::thread> pool;
+  pool.reserve(chunks - 1);
+  for (std::size_t c = 1; c < chunks; ++c) pool.emplace_back([&f, n, c, chunks] { f(n * c / chunks, n * (c + 1) / chunks, c); });
+  f(std::size_t(0), n / chunks, std::size_t(0));
+  for (std::thread& t : pool) t.join();
+}
+
+}  // namespace
+
+// Scratch arrays of one extraction, kept between frames so that a frame costs no allocation
+// (and no page faults) once the buffers have grown to the frame size.
+struct FeatureWorkspace::Buffers {
+  // perLineSequence
+  std::vector<std::uint64_t> slot64;
+  std::vector<std::uint32_t> line_count;
+  std::vector<std::uint32_t> order;  // order[j] = input index of sequence point j
+  std::vector<Eigen::Vector3f> p;    // points in sequence order (kSpatial: input order)
+  std::vector<std::uint32_t> slot;   // per-laser slot counter of sequence point j
+  // sequenceScores
+  std::vector<double> r;
+  std::vector<Eigen::Vector3d> dir;
+  std::vector<double> step;          // beam angle from point i to i + 1 (where the slots are adjacent)
+  std::vector<std::uint8_t> pair;    // kPair* bits of (i, i + 1)
+  std::vector<std::uint8_t> flag;    // kLinked / kOccluded / kDepthEdge of point i
+  std::vector<double> steps;
+  std::vector<std::uint32_t> seg_begin, seg_end;
+  std::vector<std::uint8_t> kl, kr;
+  std::vector<float> rough;
+  std::vector<char> edge_ok;
+  // selectPerRegion
+  std::vector<float> az, el;
+  std::vector<char> taken;
+  std::vector<std::vector<std::uint32_t>> cell;
+  std::vector<Eigen::Vector3f> edges, planes;
+};
+
+FeatureWorkspace::FeatureWorkspace() : buffers_(std::make_unique<Buffers>()) {}
+FeatureWorkspace::~FeatureWorkspace() = default;
+FeatureWorkspace::FeatureWorkspace(FeatureWorkspace&&) noexcept = default;
+FeatureWorkspace& FeatureWorkspace::operator=(FeatureWorkspace&&) noexcept = default;
+
+namespace {
+
+using Buffers = FeatureWorkspace::Buffers;
+
 // Picks edges and planes per FoV cell. `suppress(i, taken)` marks the neighbours of a chosen
 // edge so that the next edge is elsewhere.
 template <class Suppress>
 void selectPerRegion(const std::vector<Eigen::Vector3f>& pts, const std::vector<float>& score,
-                     const std::vector<char>& edge_ok, double edge_min, double plane_max, const FeatureConfig& config, Suppress suppress,
-                     FeatureSet* out, std::vector<Eigen::Vector3f>* edges, std::vector<Eigen::Vector3f>* planes) {
+                     const std::vector<char>& edge_ok, double edge_min, double plane_max, const FeatureConfig& config,
+                     Suppress suppress, Buffers* buf, FeatureSet* out, std::vector<Eigen::Vector3f>* edges,
+                     std::vector<Eigen::Vector3f>* planes) {
   const std::size_t n = pts.size();
   if (n == 0) return;
-  std::vector<float> az(n), el(n);
+  std::vector<float>& az = buf->az;
+  std::vector<float>& el = buf->el;
+  az.resize(n);
+  el.resize(n);
+  struct Bounds {
+    float az_lo = 1e9f, az_hi = -1e9f, el_lo = 1e9f, el_hi = -1e9f;
+  };
+  Bounds chunk_bounds[kMaxThreads];
+  forChunks(n, config.threads, [&](std::size_t lo, std::size_t hi, std::size_t c) {
+    Bounds bd;
+    for (std::size_t i = lo; i < hi; ++i) {
+      const Eigen::Vector3f& p = pts[i];
+      az[i] = std::atan2(p.y(), p.x());
+      el[i] = std::atan2(p.z(), std::hypot(p.x(), p.y()));
+      bd.az_lo = std::min(bd.az_lo, az[i]);
+      bd.az_hi = std::max(bd.az_hi, az[i]);
+      bd.el_lo = std::min(bd.el_lo, el[i]);
+      bd.el_hi = std::max(bd.el_hi, el[i]);
+    }
+    chunk_bounds[c] = bd;
+  });
+  // min / max are exact: the bounds do not depend on the chunking.
   float az_lo = 1e9f, az_hi = -1e9f, el_lo = 1e9f, el_hi = -1e9f;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3f& p = pts[i];
-    az[i] = std::atan2(p.y(), p.x());
-    el[i] = std::atan2(p.z(), std::hypot(p.x(), p.y()));
-    az_lo = std::min(az_lo, az[i]);
-    az_hi = std::max(az_hi, az[i]);
-    el_lo = std::min(el_lo, el[i]);
-    el_hi = std::max(el_hi, el[i]);
+  for (int c = 0; c < std::max(1, config.threads); ++c) {
+    az_lo = std::min(az_lo, chunk_bounds[c].az_lo);
+    az_hi = std::max(az_hi, chunk_bounds[c].az_hi);
+    el_lo = std::min(el_lo, chunk_bounds[c].el_lo);
+    el_hi = std::max(el_hi, chunk_bounds[c].el_hi);
   }
   const int na = config.region_azimuth_bins, ne = config.region_elevation_bins;
   const float daz = std::max(az_hi - az_lo, 1e-6f) / float(na);
   const float del = std::max(el_hi - el_lo, 1e-6f) / float(ne);
-  std::vector<std::vector<std::uint32_t>> cell(std::size_t(na) * std::size_t(ne));
+  std::vector<std::vector<std::uint32_t>>& cell = buf->cell;
+  cell.resize(std::size_t(na) * std::size_t(ne));
+  for (std::vector<std::uint32_t>& c : cell) c.clear();
   for (std::size_t i = 0; i < n; ++i) {
     if (score[i] < 0.f) continue;
     const int ia = std::min(na - 1, int((az[i] - az_lo) / daz));
@@ -63,7 +145,8 @@ void selectPerRegion(const std::vector<Eigen::Vector3f>& pts, const std::vector<
     if (score[i] > edge_min && edge_ok[i]) ++out->stats.edge_candidates;
     if (score[i] < plane_max) ++out->stats.plane_candidates;
   }
-  std::vector<char> taken(n, 0);
+  std::vector<char>& taken = buf->taken;
+  taken.assign(n, 0);
   for (std::vector<std::uint32_t>& c : cell) {
     // Stable sorts on (score, index): deterministic whatever the standard library.
     std::stable_sort(c.begin(), c.end(), [&](std::uint32_t a, std::uint32_t b) { return score[a] > score[b]; });
@@ -122,6 +205,9 @@ void FeatureConfig::validate(const std::string& source, const std::string& p) co
     throw ConfigError(source, 0, p + ".edge_min_residual_m", "0 < plane_max_residual_m < edge_min_residual_m (m)",
                       std::to_string(plane_max_residual_m) + " / " + std::to_string(edge_min_residual_m));
   requireAtLeast(spatial_neighbours, 5, source, p + ".spatial_neighbours");
+  if (threads < 1 || threads > kMaxThreads)
+    throw ConfigError(source, 0, p + ".threads", "an integer in [1, " + std::to_string(kMaxThreads) + "]",
+                      std::to_string(threads));
   requirePositive(spatial_max_radius_m, source, p + ".spatial_max_radius_m");
   requireAtLeast(region_azimuth_bins, 1, source, p + ".region_azimuth_bins");
   requireAtLeast(region_elevation_bins, 1, source, p + ".region_elevation_bins");
@@ -133,57 +219,78 @@ void FeatureConfig::validate(const std::string& source, const std::string& p) co
 
 namespace {
 
-// Roughness and edge peaks of the sequence method; window[i] = (left, right) sizes used.
-struct SequenceScores {
-  std::vector<float> roughness;
-  std::vector<char> edge_ok;  // local maximum of roughness over its own window, or a depth edge
-};
+// Pair bits of (i, i + 1) and point flags of the sequence method.
+constexpr std::uint8_t kPairSlotOk = 1, kPairAngleOk = 2, kPairJump = 4;
+constexpr std::uint8_t kLinked = 1, kOccluded = 2, kDepthEdge = 4;
 
-SequenceScores sequenceScores(const PreprocessedFrame& frame, const FeatureConfig& config, FeatureStats* stats_out) {
+// Roughness and edge peaks of the sequence method over the points p (scan order of one or more
+// lasers; slot[i] = slot counter, or null: every pair adjacent), into buf->rough and
+// buf->edge_ok (local maximum of roughness over its own window, or a depth edge).
+void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* slot, const FeatureConfig& config,
+                    Buffers* buf, FeatureStats* stats_out) {
   FeatureStats stats;
-  const std::size_t n = frame.points.size();
+  const std::size_t n = p.size();
   stats.input = n;
-  SequenceScores out;
-  out.roughness.assign(n, -1.f);
-  out.edge_ok.assign(n, 0);
-  std::vector<float>& rough = out.roughness;
+  std::vector<float>& rough = buf->rough;
+  std::vector<char>& edge_ok = buf->edge_ok;
+  rough.assign(n, -1.f);
+  edge_ok.assign(n, 0);
   if (n == 0) {
     if (stats_out) *stats_out = stats;
-    return out;
+    return;
   }
-  const bool have_slots = frame.slot.size() == n;
-  std::vector<Eigen::Vector3f> p(n);
-  std::vector<Eigen::Vector3d> dir(n);
-  std::vector<double> r(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    p[i] = pointOf(frame.points[i]);
-    r[i] = double(p[i].norm());
-    dir[i] = r[i] > 0 ? Eigen::Vector3d(p[i].cast<double>() / r[i]) : Eigen::Vector3d::UnitX();
-  }
+  const int threads = config.threads;
+  std::vector<double>& r = buf->r;
+  std::vector<Eigen::Vector3d>& dir = buf->dir;
+  std::vector<double>& step = buf->step;
+  std::vector<std::uint8_t>& pair = buf->pair;
+  r.resize(n);
+  dir.resize(n);
+  step.resize(n);
+  pair.resize(n);
   const double max_angle = config.max_neighbour_angle_deg * kPi / 180.0;
-  std::vector<char> linked(n, 0);  // linked[i]: i and i+1 in one segment
-  std::vector<char> occluded(n, 0), depth_edge(n, 0);
-  std::vector<double> steps;
-  steps.reserve(n);
+  // Per point and per pair (i, i + 1), independent: in parallel.
+  forChunks(n, threads, [&](std::size_t lo, std::size_t hi, std::size_t) {
+    for (std::size_t i = lo; i < hi; ++i) {
+      r[i] = double(p[i].norm());
+      dir[i] = r[i] > 0 ? Eigen::Vector3d(p[i].cast<double>() / r[i]) : Eigen::Vector3d::UnitX();
+    }
+  });
+  forChunks(n - 1, threads, [&](std::size_t lo, std::size_t hi, std::size_t) {
+    for (std::size_t i = lo; i < hi; ++i) {
+      const bool slot_ok = !slot || (slot[i + 1] > slot[i] && slot[i + 1] - slot[i] <= std::uint32_t(config.max_slot_gap));
+      std::uint8_t bits = 0;
+      if (slot_ok) {
+        bits |= kPairSlotOk;
+        step[i] = beamAngle(p[i], p[i + 1]);  // only needed between adjacent slots
+        if (step[i] <= max_angle) bits |= kPairAngleOk;
+      }
+      if (std::fabs(r[i] - r[i + 1]) > config.range_jump_ratio * std::min(r[i], r[i + 1])) bits |= kPairJump;
+      pair[i] = bits;
+    }
+  });
+  std::vector<std::uint8_t>& flag = buf->flag;
+  flag.assign(n, 0);
+  std::vector<double>& steps = buf->steps;
+  steps.clear();
   const std::size_t kmin = std::size_t(config.min_half_window);
   const std::size_t kmax = std::size_t(config.max_half_window);
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    const bool slot_ok = !have_slots || (frame.slot[i + 1] > frame.slot[i] &&
-                                         frame.slot[i + 1] - frame.slot[i] <= std::uint32_t(config.max_slot_gap));
-    const double step = beamAngle(p[i], p[i + 1]);
-    const bool angle_ok = step <= max_angle;
-    const double rmin = std::min(r[i], r[i + 1]);
-    const bool jump = std::fabs(r[i] - r[i + 1]) > config.range_jump_ratio * rmin;
-    linked[i] = slot_ok && angle_ok && !jump;
-    if (linked[i]) steps.push_back(step);
-    if (slot_ok && angle_ok && jump) {
+    const std::uint8_t bits = pair[i];
+    const bool near = (bits & kPairSlotOk) && (bits & kPairAngleOk);
+    const bool jump = bits & kPairJump;
+    if (near && !jump) {
+      flag[i] |= kLinked;
+      steps.push_back(step[i]);
+    }
+    if (near && jump) {
       // Depth edge between adjacent beams: the far side is in the near object's shadow.
       if (r[i + 1] > r[i]) {
-        for (std::size_t j = i + 1; j < std::min(n, i + 1 + kmin); ++j) occluded[j] = 1;
-        depth_edge[i] = 1;
+        for (std::size_t j = i + 1; j < std::min(n, i + 1 + kmin); ++j) flag[j] |= kOccluded;
+        flag[i] |= kDepthEdge;
       } else {
-        for (std::size_t j = (i + 1 > kmin ? i + 1 - kmin : 0); j <= i; ++j) occluded[j] = 1;
-        depth_edge[i + 1] = 1;
+        for (std::size_t j = (i + 1 > kmin ? i + 1 - kmin : 0); j <= i; ++j) flag[j] |= kOccluded;
+        flag[i + 1] |= kDepthEdge;
       }
     }
   }
@@ -195,103 +302,132 @@ SequenceScores sequenceScores(const PreprocessedFrame& frame, const FeatureConfi
     std::nth_element(steps.begin(), mid, steps.end());
     step_ref = *mid;
   }
-  std::vector<std::size_t> seg_begin(n), seg_end(n);  // [begin, end] inclusive
+  std::vector<std::uint32_t>& seg_begin = buf->seg_begin;  // [begin, end] inclusive
+  std::vector<std::uint32_t>& seg_end = buf->seg_end;
+  seg_begin.resize(n);
+  seg_end.resize(n);
   {
     std::size_t b = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      if (i + 1 == n || !linked[i]) {
+      if (i + 1 == n || !(flag[i] & kLinked)) {
         for (std::size_t j = b; j <= i; ++j) {
-          seg_begin[j] = b;
-          seg_end[j] = i;
+          seg_begin[j] = std::uint32_t(b);
+          seg_end[j] = std::uint32_t(i);
         }
         ++stats.segments;
         b = i + 1;
       }
     }
   }
-  std::vector<std::uint8_t> kl(n, 0), kr(n, 0);
+  std::vector<std::uint8_t>& kl = buf->kl;
+  std::vector<std::uint8_t>& kr = buf->kr;
+  kl.assign(n, 0);
+  kr.assign(n, 0);
   const double span2 = config.min_half_span_m * config.min_half_span_m;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (occluded[i] && !depth_edge[i]) {
-      ++stats.occluded;
-      continue;
-    }
-    const double spacing_ref = config.grazing_spacing_ratio * r[i] * step_ref;
-    const bool has_prev = i > seg_begin[i], has_next = i < seg_end[i];
-    if (has_prev && has_next && double((p[i] - p[i - 1]).norm()) > spacing_ref &&
-        double((p[i + 1] - p[i]).norm()) > spacing_ref) {
-      ++stats.grazing;
-      continue;
-    }
-    if (depth_edge[i]) {
-      if (config.depth_edges_are_edges) {
-        rough[i] = std::numeric_limits<float>::max();
-        out.edge_ok[i] = 1;
-      } else {
-        ++stats.occluded;
+  struct Counts {
+    std::size_t occluded = 0, grazing = 0, no_neighbourhood = 0;
+  };
+  Counts counts[kMaxThreads];
+  // The window fit of every point: independent per point, in parallel.
+  forChunks(n, threads, [&](std::size_t lo, std::size_t hi, std::size_t c) {
+    Counts& cnt = counts[c];
+    for (std::size_t i = lo; i < hi; ++i) {
+      const bool occluded = flag[i] & kOccluded, depth_edge = flag[i] & kDepthEdge;
+      if (occluded && !depth_edge) {
+        ++cnt.occluded;
+        continue;
       }
-      continue;
+      const double spacing_ref = config.grazing_spacing_ratio * r[i] * step_ref;
+      const bool has_prev = i > seg_begin[i], has_next = i < seg_end[i];
+      if (has_prev && has_next && double((p[i] - p[i - 1]).norm()) > spacing_ref &&
+          double((p[i + 1] - p[i]).norm()) > spacing_ref) {
+        ++cnt.grazing;
+        continue;
+      }
+      if (depth_edge) {
+        if (config.depth_edges_are_edges) {
+          rough[i] = std::numeric_limits<float>::max();
+          edge_ok[i] = 1;
+        } else {
+          ++cnt.occluded;
+        }
+        continue;
+      }
+      // Grow each side to the metric span.
+      std::size_t a = kmin, b = kmin;
+      const std::size_t left_room = i - seg_begin[i], right_room = seg_end[i] - i;
+      if (left_room < kmin || right_room < kmin) {
+        ++cnt.no_neighbourhood;
+        continue;
+      }
+      while (a < kmax && a < left_room && double((p[i] - p[i - a]).squaredNorm()) < span2) ++a;
+      while (b < kmax && b < right_room && double((p[i + b] - p[i]).squaredNorm()) < span2) ++b;
+      if (double((p[i] - p[i - a]).squaredNorm()) < span2 || double((p[i + b] - p[i]).squaredNorm()) < span2) {
+        ++cnt.no_neighbourhood;
+        continue;
+      }
+      kl[i] = std::uint8_t(a);
+      kr[i] = std::uint8_t(b);
+      // One plane 1/r = a.d, weighted so that residuals are ranges: w = (r_j / r_i)^4.
+      // Only the lower triangle of A is formed: LDLT reads no other.
+      double a00 = 0, a10 = 0, a20 = 0, a11 = 0, a21 = 0, a22 = 0;
+      Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+      for (std::size_t j = i - a; j <= i + b; ++j) {
+        const double q = r[j] / r[i];
+        const double w = q * q * q * q;
+        const Eigen::Vector3d& d = dir[j];
+        const double w0 = w * d.x(), w1 = w * d.y(), w2 = w * d.z();
+        a00 += w0 * d.x();
+        a10 += w1 * d.x();
+        a20 += w2 * d.x();
+        a11 += w1 * d.y();
+        a21 += w2 * d.y();
+        a22 += w2 * d.z();
+        rhs += (w / r[j]) * d;
+      }
+      Eigen::Matrix3d A;
+      A << a00, a10, a20, a10, a11, a21, a20, a21, a22;
+      // A straight beam path leaves A rank 2 (directions on one great circle); a tiny ridge keeps
+      // the solve defined without changing the residual.
+      A.diagonal().array() += 1e-12 * A.trace();
+      const Eigen::Vector3d plane = A.ldlt().solve(rhs);
+      double sse = 0.0;
+      for (std::size_t j = i - a; j <= i + b; ++j) {
+        const double e = r[j] - r[j] * r[j] * plane.dot(dir[j]);
+        sse += e * e;
+      }
+      rough[i] = float(std::sqrt(sse / double(a + b + 1)));
     }
-    // Grow each side to the metric span.
-    std::size_t a = kmin, b = kmin;
-    const std::size_t left_room = i - seg_begin[i], right_room = seg_end[i] - i;
-    if (left_room < kmin || right_room < kmin) {
-      ++stats.no_neighbourhood;
-      continue;
-    }
-    while (a < kmax && a < left_room && double((p[i] - p[i - a]).squaredNorm()) < span2) ++a;
-    while (b < kmax && b < right_room && double((p[i + b] - p[i]).squaredNorm()) < span2) ++b;
-    if (double((p[i] - p[i - a]).squaredNorm()) < span2 || double((p[i + b] - p[i]).squaredNorm()) < span2) {
-      ++stats.no_neighbourhood;
-      continue;
-    }
-    kl[i] = std::uint8_t(a);
-    kr[i] = std::uint8_t(b);
-    // One plane 1/r = a.d, weighted so that residuals are ranges: w = (r_j / r_i)^4.
-    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
-    for (std::size_t j = i - a; j <= i + b; ++j) {
-      const double q = r[j] / r[i];
-      const double w = q * q * q * q;
-      A.noalias() += w * dir[j] * dir[j].transpose();
-      rhs += (w / r[j]) * dir[j];
-    }
-    // A straight beam path leaves A rank 2 (directions on one great circle); a tiny ridge keeps
-    // the solve defined without changing the residual.
-    A.diagonal().array() += 1e-12 * A.trace();
-    const Eigen::Vector3d plane = A.ldlt().solve(rhs);
-    double sse = 0.0;
-    for (std::size_t j = i - a; j <= i + b; ++j) {
-      const double e = r[j] - r[j] * r[j] * plane.dot(dir[j]);
-      sse += e * e;
-    }
-    rough[i] = float(std::sqrt(sse / double(a + b + 1)));
+  });
+  for (int c = 0; c < std::max(1, threads); ++c) {
+    stats.occluded += counts[c].occluded;
+    stats.grazing += counts[c].grazing;
+    stats.no_neighbourhood += counts[c].no_neighbourhood;
   }
   // Edge candidates: local maxima of roughness over their own window (a crease lifts the
   // roughness of every window that contains it; the peak is the window centred on it).
-  for (std::size_t i = 0; i < n; ++i) {
-    if (rough[i] < 0.f || out.edge_ok[i]) continue;
-    bool peak = true;
-    for (std::size_t j = i - kl[i]; j <= i + kr[i] && peak; ++j) peak = !(rough[j] > rough[i]) || depth_edge[j];
-    out.edge_ok[i] = peak;
-  }
+  forChunks(n, threads, [&](std::size_t lo, std::size_t hi, std::size_t) {
+    for (std::size_t i = lo; i < hi; ++i) {
+      if (rough[i] < 0.f || edge_ok[i]) continue;
+      bool peak = true;
+      for (std::size_t j = i - kl[i]; j <= i + kr[i] && peak; ++j) peak = !(rough[j] > rough[i]) || (flag[j] & kDepthEdge);
+      edge_ok[i] = peak;
+    }
+  });
   if (stats_out) *stats_out = stats;
-  return out;
 }
 
-}  // namespace
-
-namespace {
-
-// The frame's points regrouped per laser, each laser's points in slot order; slot[] of the result
-// counts slots of that laser (consecutive firings of one laser differ by 1), with a gap of
-// max_slot_gap + 1 between lasers so that no segment spans two of them. order[j] = index in the
-// input of point j of the result.
-PreprocessedFrame perLineSequence(const PreprocessedFrame& frame, const FeatureConfig& config,
-                                  std::vector<std::size_t>* order) {
+// The frame's points regrouped per laser, each laser's points in slot order, into buf->p;
+// buf->slot counts slots of that laser (consecutive firings of one laser differ by 1), with a
+// gap of max_slot_gap + 1 between lasers so that no segment spans two of them. buf->order[j] =
+// index in the input of point j of the result. The order is that of a stable sort on (laser,
+// slot): a stable counting sort on the laser, then a stable sort on the slot within a laser
+// where its points are not already in slot order (they are when the frame is in time order).
+void perLineSequence(const PreprocessedFrame& frame, const FeatureConfig& config, Buffers* buf) {
   const std::size_t n = frame.points.size();
   const std::uint64_t lines = std::uint64_t(config.interleaved_lines);
-  std::vector<std::uint64_t> slot(n);
+  std::vector<std::uint64_t>& slot = buf->slot64;
+  slot.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     if (config.slot_rate_hz > 0.0) {
       slot[i] = std::uint64_t(std::llround((frame.t + double(frame.points[i].time_offset_s)) * config.slot_rate_hz));
@@ -299,22 +435,29 @@ PreprocessedFrame perLineSequence(const PreprocessedFrame& frame, const FeatureC
       slot[i] = i < frame.slot.size() ? frame.slot[i] : i;
     }
   }
-  order->resize(n);
-  std::iota(order->begin(), order->end(), std::size_t(0));
-  std::stable_sort(order->begin(), order->end(), [&](std::size_t a, std::size_t b) {
-    const std::uint64_t la = slot[a] % lines, lb = slot[b] % lines;
-    return la != lb ? la < lb : slot[a] < slot[b];
-  });
-  PreprocessedFrame out;
-  out.t = frame.t;
-  out.duration_s = frame.duration_s;
-  out.points.resize(n);
-  out.slot.resize(n);
+  std::vector<std::uint32_t>& start = buf->line_count;  // first result index of each laser
+  start.assign(std::size_t(lines) + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) ++start[std::size_t(slot[i] % lines) + 1];
+  for (std::size_t l = 0; l < lines; ++l) start[l + 1] += start[l];
+  std::vector<std::uint32_t>& order = buf->order;
+  order.resize(n);
+  {
+    std::vector<std::uint32_t>& next = buf->seg_begin;  // scratch: fill position per laser
+    next.assign(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) order[next[std::size_t(slot[i] % lines)]++] = std::uint32_t(i);
+  }
+  const auto bySlot = [&](std::uint32_t a, std::uint32_t b) { return slot[a] < slot[b]; };
+  for (std::size_t l = 0; l < lines; ++l) {
+    const auto b = order.begin() + std::ptrdiff_t(start[l]), e = order.begin() + std::ptrdiff_t(start[l + 1]);
+    if (!std::is_sorted(b, e, bySlot)) std::stable_sort(b, e, bySlot);
+  }
+  buf->p.resize(n);
+  buf->slot.resize(n);
   std::uint64_t prev_line = lines, prev_slot = 0;
   std::uint32_t prev_out = 0;
   for (std::size_t j = 0; j < n; ++j) {
-    const std::size_t i = (*order)[j];
-    out.points[j] = frame.points[i];
+    const std::size_t i = order[j];
+    buf->p[j] = pointOf(frame.points[i]);
     const std::uint64_t line = slot[i] % lines;
     std::uint32_t s;
     if (line != prev_line) {
@@ -322,49 +465,59 @@ PreprocessedFrame perLineSequence(const PreprocessedFrame& frame, const FeatureC
     } else {
       s = prev_out + std::uint32_t(std::min<std::uint64_t>((slot[i] - prev_slot) / lines, 1u << 20));
     }
-    out.slot[j] = s;
+    buf->slot[j] = s;
     prev_out = s;
     prev_line = line;
     prev_slot = slot[i];
   }
-  return out;
 }
 
 }  // namespace
 
 std::vector<float> sequenceRoughness(const PreprocessedFrame& frame, const FeatureConfig& config,
                                      FeatureStats* stats) {
-  std::vector<std::size_t> order;
-  const PreprocessedFrame seq = perLineSequence(frame, config, &order);
-  const std::vector<float> r = sequenceScores(seq, config, stats).roughness;
-  std::vector<float> out(r.size());
-  for (std::size_t j = 0; j < r.size(); ++j) out[order[j]] = r[j];
+  Buffers buf;
+  perLineSequence(frame, config, &buf);
+  sequenceScores(buf.p, buf.slot.data(), config, &buf, stats);
+  std::vector<float> out(buf.rough.size());
+  for (std::size_t j = 0; j < buf.rough.size(); ++j) out[buf.order[j]] = buf.rough[j];
   return out;
 }
 
 FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& config) {
+  FeatureWorkspace workspace;
+  return extractFeatures(frame, config, &workspace);
+}
+
+FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& config, FeatureWorkspace* workspace) {
+  if (!workspace) throw std::invalid_argument("extractFeatures: workspace must not be null");
+  if (config.threads < 1 || config.threads > kMaxThreads) config.validate();  // throws, naming the key
+  Buffers& buf = workspace->buffers();
   FeatureSet out;
   const std::size_t n = frame.points.size();
-  std::vector<Eigen::Vector3f> pts(n);
-  for (std::size_t i = 0; i < n; ++i) pts[i] = pointOf(frame.points[i]);
-  std::vector<Eigen::Vector3f> edges, planes;
+  std::vector<Eigen::Vector3f>& pts = buf.p;
+  std::vector<Eigen::Vector3f>& edges = buf.edges;
+  std::vector<Eigen::Vector3f>& planes = buf.planes;
+  edges.clear();
+  planes.clear();
 
   if (config.method == FeatureMethod::kSequence) {
-    std::vector<std::size_t> order;
-    const PreprocessedFrame seq = perLineSequence(frame, config, &order);
-    for (std::size_t j = 0; j < n; ++j) pts[j] = pointOf(seq.points[j]);
-    const SequenceScores sc = sequenceScores(seq, config, &out.stats);
+    perLineSequence(frame, config, &buf);  // pts: the points in sequence order
+    sequenceScores(pts, buf.slot.data(), config, &buf, &out.stats);
     const std::size_t k = std::size_t(config.min_half_window);
-    selectPerRegion(pts, sc.roughness, sc.edge_ok, config.edge_min_residual_m, config.plane_max_residual_m, config,
+    selectPerRegion(pts, buf.rough, buf.edge_ok, config.edge_min_residual_m, config.plane_max_residual_m, config,
                     [&](std::uint32_t i, std::vector<char>* taken) {
                       // LOAM-style: no second edge within min_half_window steps along the scan.
                       const std::size_t lo = i > k ? i - k : 0, hi = std::min(n - 1, std::size_t(i) + k);
                       for (std::size_t j = lo; j <= hi; ++j) (*taken)[j] = 1;
                     },
-                    &out, &edges, &planes);
+                    &buf, &out, &edges, &planes);
   } else {
+    pts.resize(n);
+    for (std::size_t i = 0; i < n; ++i) pts[i] = pointOf(frame.points[i]);
     out.stats.input = n;
-    std::vector<float> rough(n, -1.f);
+    std::vector<float>& rough = buf.rough;
+    rough.assign(n, -1.f);
     const std::size_t kk = std::min<std::size_t>(std::size_t(config.spatial_neighbours), n);
     std::vector<std::uint32_t> nn(n * kk, 0);
     if (n >= 5) {
@@ -396,7 +549,8 @@ FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& 
       out.stats.no_neighbourhood = n;
     }
     // Edge peaks: roughest among its own neighbours.
-    std::vector<char> edge_ok(n, 0);
+    std::vector<char>& edge_ok = buf.edge_ok;
+    edge_ok.assign(n, 0);
     for (std::size_t i = 0; i < n; ++i) {
       if (rough[i] < 0.f) continue;
       bool peak = true;
@@ -407,7 +561,7 @@ FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& 
                     [&](std::uint32_t i, std::vector<char>* taken) {
                       for (std::size_t j = 0; j < kk; ++j) (*taken)[nn[std::size_t(i) * kk + j]] = 1;
                     },
-                    &out, &edges, &planes);
+                    &buf, &out, &edges, &planes);
   }
   out.edges_l = voxelDownsample(edges, config.edge_leaf_m);
   out.planes_l = voxelDownsample(planes, config.plane_leaf_m);

@@ -273,8 +273,10 @@ struct LocalMap::Impl {
   std::deque<Keyframe> keyframes;
   std::unique_ptr<KindIndex> index[2];
   std::size_t counts[2] = {0, 0};
+  std::uint64_t revision = 0;
 
   void removeAt(std::size_t pos) {
+    ++revision;
     counts[0] -= keyframes[pos].points[0].size();
     counts[1] -= keyframes[pos].points[1].size();
     keyframes.erase(keyframes.begin() + static_cast<std::ptrdiff_t>(pos));
@@ -329,6 +331,7 @@ std::optional<std::uint64_t> LocalMap::insertKeyframe(std::uint64_t id, std::vec
   impl_->counts[0] += kf.points[0].size();
   impl_->counts[1] += kf.points[1].size();
   impl_->keyframes.push_back(std::move(kf));
+  ++impl_->revision;
   impl_->index[0]->onInsert(impl_->keyframes, 0);
   impl_->index[1]->onInsert(impl_->keyframes, 1);
   return evicted;
@@ -387,5 +390,7 @@ bool LocalMap::contains(std::uint64_t id) const {
 std::size_t LocalMap::numPoints(FeatureKind kind) const { return impl_->counts[kindIndex(kind)]; }
 
 const LocalMapConfig& LocalMap::config() const { return impl_->config; }
+
+std::uint64_t LocalMap::revision() const { return impl_->revision; }
 
 }  // namespace raillomer::lidar

@@ -2,12 +2,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <utility>
 
 #include "raillomer/factors/lidar_edge.h"
 #include "raillomer/factors/lidar_plane.h"
 #include "raillomer/graph/errors.h"
 #include "raillomer/graph/factor_graph.h"
 #include "raillomer/graph/linearization.h"
+#include "raillomer/graph/robust_kernel.h"
 #include "raillomer/graph/values.h"
 
 namespace raillomer::lidar {
@@ -24,6 +27,9 @@ void validate(const RegistrationConfig& c) {
   if (!(c.converged_translation_m > 0.0)) {
     throw ConfigError("RegistrationConfig", 0, "converged_translation_m", "a distance > 0 m",
                       std::to_string(c.converged_translation_m));
+  }
+  if (c.solver != "dense_lm" && c.solver != "ceres") {
+    throw ConfigError("RegistrationConfig", 0, "solver", "one of dense_lm, ceres", c.solver);
   }
   if (!(c.converged_rotation_rad > 0.0)) {
     throw ConfigError("RegistrationConfig", 0, "converged_rotation_rad", "an angle > 0 rad",
@@ -67,12 +73,128 @@ void residualsAt(const std::vector<FactorPtr>& factors, const Values& values, st
   }
 }
 
+// Normal equations of the factors on the one pose block kPoseKey (6-D tangent): whitened
+// residuals and Jacobians, Triggs' robust correction (as raillomer::linearize and Ceres), summed
+// into fixed-size H = J^T J, g = J^T r and cost = 1/2 sum rho. False if a factor cannot be
+// evaluated or a value is not finite.
+struct PoseSystem {
+  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+  double cost = 0.0;
+};
+constexpr int kMaxResidualDim = 3;  // edge 2, plane 1
+
+bool poseSystem(const std::vector<FactorPtr>& factors, const double* x, PoseSystem* sys) {
+  *sys = PoseSystem();
+  const double* params[1] = {x};
+  double r[kMaxResidualDim];
+  double J[kMaxResidualDim * 6];
+  double* jac[1] = {J};
+  for (const FactorPtr& f : factors) {
+    const int nr = f->residualDim();
+    if (nr > kMaxResidualDim || f->numBlocks() != 1 || f->tangentDim(0) != 6) return false;
+    if (!f->evaluateWhitened(params, r, jac)) return false;
+    if (f->robust()) {
+      const RobustKernel::Correction c = f->robust()->correction(r, nr);
+      c.applyJacobian(r, nr, J, 6);
+      c.applyResidual(r, nr);
+      sys->cost += 0.5 * c.rho;
+    } else {
+      for (int i = 0; i < nr; ++i) sys->cost += 0.5 * r[i] * r[i];
+    }
+    for (int i = 0; i < nr; ++i) {
+      const Eigen::Map<const Eigen::Matrix<double, 6, 1>> j(J + 6 * i);
+      sys->H.selfadjointView<Eigen::Lower>().rankUpdate(j);
+      sys->g += r[i] * j;
+    }
+  }
+  sys->H.triangularView<Eigen::StrictlyUpper>() = sys->H.transpose();
+  return std::isfinite(sys->cost) && sys->H.allFinite() && sys->g.allFinite();
+}
+
+// Levenberg-Marquardt on the one pose block kPoseKey: the normal equations above, the step
+// solved with Marquardt's diagonal damping, the update through the block's manifold, and Ceres'
+// trust-region rules (initial radius 1e4, radius / max(1/3, 1 - (2 rho - 1)^3) after a step with
+// gain ratio rho > 1e-3, radius / v and v *= 2 after a rejected one). Stops, as Ceres' trust
+// region minimizer, after max_iterations steps (accepted or not), or without taking the step
+// when it is below the parameter tolerance or changes the cost by less than the function
+// tolerance (relative; both at SolverOptions' defaults).
+SolveSummary solvePoseLm(const std::vector<FactorPtr>& factors, Values& values, int max_iterations) {
+  constexpr double kInitialRadius = 1e4;         // Ceres' default initial_trust_region_radius
+  constexpr double kMinRelativeDecrease = 1e-3;  // Ceres' min_relative_decrease
+  constexpr double kFunctionTolerance = 1e-6;    // Ceres' default function_tolerance
+  constexpr double kParameterTolerance = 1e-8;   // Ceres' default parameter_tolerance
+  constexpr double kMinDiagonal = 1e-6, kMaxDiagonal = 1e32;  // Ceres' min/max_lm_diagonal
+  const ManifoldPtr& manifold = values.manifold(kPoseKey);
+  const int ambient = manifold->AmbientSize();
+  SolveSummary s;
+  if (manifold->TangentSize() != 6) throw std::logic_error("registration: the pose block must have a 6-D tangent");
+  double* x = values.data(kPoseKey);
+  PoseSystem sys, trial;
+  s.usable = poseSystem(factors, x, &sys);
+  s.initial_cost = sys.cost;
+  s.final_cost = sys.cost;
+  if (!s.usable) {
+    s.termination = "non-finite cost or Jacobian at the initial pose";
+    return s;
+  }
+  double radius = kInitialRadius, v = 2.0;
+  Eigen::VectorXd x0(ambient), x1(ambient);
+  for (int it = 0; it < max_iterations; ++it) {
+    ++s.iterations;
+    Eigen::Matrix<double, 6, 6> A = sys.H;
+    A.diagonal() += sys.H.diagonal().cwiseMax(kMinDiagonal).cwiseMin(kMaxDiagonal) / radius;
+    const Eigen::Matrix<double, 6, 1> delta = A.ldlt().solve(-sys.g);
+    bool accepted = false;
+    double rho = -1.0;
+    if (delta.allFinite()) {
+      x0 = Eigen::Map<const Eigen::VectorXd>(x, ambient);
+      // Ceres' parameter tolerance: a step below 1e-8 (|x| + 1e-8) ends the solve, not taken.
+      if (delta.norm() <= kParameterTolerance * (x0.norm() + kParameterTolerance)) {
+        s.converged = true;
+        s.termination = "parameter tolerance reached";
+        --s.iterations;  // as Ceres, the step not taken is not an iteration
+        break;
+      }
+      manifold->Plus(x0.data(), delta.data(), x1.data());
+      Eigen::Map<Eigen::VectorXd>(x, ambient) = x1;
+      const double model_decrease = -(sys.g.dot(delta) + 0.5 * delta.dot(sys.H * delta));
+      const bool evaluated = poseSystem(factors, x, &trial);
+      // Ceres' function tolerance: a cost change (either sign) below 1e-6 of the cost ends the
+      // solve before the step is taken.
+      if (evaluated && std::abs(sys.cost - trial.cost) <= kFunctionTolerance * sys.cost) {
+        Eigen::Map<Eigen::VectorXd>(x, ambient) = x0;
+        s.converged = true;
+        s.termination = "function tolerance reached";
+        --s.iterations;
+        break;
+      }
+      if (evaluated && model_decrease > 0.0) rho = (sys.cost - trial.cost) / model_decrease;
+      accepted = rho > kMinRelativeDecrease;
+      if (!accepted) Eigen::Map<Eigen::VectorXd>(x, ambient) = x0;  // back to the last pose
+    }
+    if (!accepted) {
+      radius /= v;
+      v *= 2.0;
+      continue;
+    }
+    sys = trial;
+    s.final_cost = sys.cost;
+    radius /= std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3));
+    v = 2.0;
+  }
+  if (s.termination.empty()) s.termination = "iteration cap reached";
+  s.residual_blocks = static_cast<int>(factors.size());
+  s.parameter_blocks = 1;
+  return s;
+}
+
 }  // namespace
 
 RegistrationResult registerScanToMap(const LocalMap& map, const std::vector<Eigen::Vector3d>& edges_l,
                                      const std::vector<Eigen::Vector3d>& planes_l,
                                      const Eigen::Isometry3d& T_w_b_guess, const Eigen::Isometry3d& T_b_l,
-                                     const RegistrationConfig& config) {
+                                     const RegistrationConfig& config, CorrespondenceSearch* search) {
   validate(config);
   RegistrationResult result;
   result.T_w_b = T_w_b_guess;
@@ -86,10 +208,12 @@ RegistrationResult registerScanToMap(const LocalMap& map, const std::vector<Eige
   options.threads = config.threads;
 
   std::vector<FactorPtr> factors;
+  CorrespondenceSearch own_search;  // outer iterations move the pose by mm: most neighbour sets stay
+  if (!search) search = &own_search;
   for (int outer = 0; outer < config.max_outer_iterations; ++outer) {
     const Eigen::Isometry3d T_before = values.pose(kPoseKey);
     const Correspondences c =
-        findCorrespondences(map, edges_l, planes_l, T_before, T_b_l, config.correspondence);
+        findCorrespondences(map, edges_l, planes_l, T_before, T_b_l, config.correspondence, search);
     result.last_stats = c.stats;
     result.num_edges = static_cast<int>(c.edges.size());
     result.num_planes = static_cast<int>(c.planes.size());
@@ -103,9 +227,14 @@ RegistrationResult registerScanToMap(const LocalMap& map, const std::vector<Eige
       return result;
     }
     factors = makeLidarFactors(c, kPoseKey, T_b_l, config.correspondence);
-    FactorGraph graph;
-    for (const FactorPtr& f : factors) graph.add(f);
-    const SolveSummary summary = graph.solve(values, options);
+    SolveSummary summary;
+    if (config.solver == "ceres") {
+      FactorGraph graph;
+      for (const FactorPtr& f : factors) graph.add(f);
+      summary = graph.solve(values, options);
+    } else {
+      summary = solvePoseLm(factors, values, config.solver_iterations);
+    }
     if (outer == 0) result.initial_cost = summary.initial_cost;
     result.final_cost = summary.final_cost;
     result.solver_iterations += summary.iterations;

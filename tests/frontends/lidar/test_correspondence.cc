@@ -255,3 +255,71 @@ TEST_CASE("CorrespondenceConfig validation names the bad field", "[lidar]") {
   REQUIRE_THROWS_WITH(validate(cfg), Catch::Contains("robust_kernel"));
   REQUIRE_NOTHROW(validate(CorrespondenceConfig()));
 }
+
+namespace {
+
+// Exact equality of two correspondence sets (same order, same numbers).
+bool sameCorrespondences(const Correspondences& a, const Correspondences& b) {
+  if (a.edges.size() != b.edges.size() || a.planes.size() != b.planes.size()) return false;
+  for (std::size_t i = 0; i < a.edges.size(); ++i) {
+    if (a.edges[i].p_l != b.edges[i].p_l || a.edges[i].e1_w != b.edges[i].e1_w || a.edges[i].e2_w != b.edges[i].e2_w)
+      return false;
+  }
+  for (std::size_t i = 0; i < a.planes.size(); ++i) {
+    if (a.planes[i].p_l != b.planes[i].p_l || a.planes[i].n_w != b.planes[i].n_w || a.planes[i].d_w != b.planes[i].d_w)
+      return false;
+  }
+  for (int s = 0; s < kNumFitStatus; ++s) {
+    if (a.stats.edge_rejected[s] != b.stats.edge_rejected[s] || a.stats.plane_rejected[s] != b.stats.plane_rejected[s])
+      return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("the neighbour cache gives the same correspondences as fresh searches and reuses them for small moves",
+          "[lidar]") {
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> g(0.0, 0.02);
+  // A map of scattered planar patches and poles (random, so that neighbour gaps vary), and
+  // scan features near it.
+  std::vector<Eigen::Vector3d> map_edges, map_planes, scan_edges, scan_planes;
+  for (int i = 0; i < 3000; ++i) map_planes.push_back(Eigen::Vector3d(10 * u(rng), 10 * u(rng), g(rng)));
+  for (int i = 0; i < 400; ++i)
+    map_edges.push_back(Eigen::Vector3d(std::round(5 * u(rng)) * 4, 3.0, 2 + 2 * u(rng)) +
+                        Eigen::Vector3d(g(rng), g(rng), g(rng)));
+  for (int i = 0; i < 500; ++i) scan_planes.push_back(Eigen::Vector3d(8 * u(rng), 8 * u(rng), g(rng)));
+  for (int i = 0; i < 100; ++i) scan_edges.push_back(map_edges[static_cast<std::size_t>(i)] + Eigen::Vector3d(g(rng), 0.05, g(rng)));
+  LocalMap map;
+  map.insertKeyframe(0, map_edges, map_planes);
+  const CorrespondenceConfig cfg;
+  CorrespondenceSearch search;
+  // A registration-like sequence of poses: moves of 1 m, 10 cm, 1 cm, 1 mm, 0.1 mm and back.
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  int reused_small_moves = 0;
+  for (double step_m : {0.0, 1.0, 0.1, 0.01, 0.001, 0.0001, -1.111}) {
+    T.translation() += Eigen::Vector3d(step_m, 0.5 * step_m, 0.1 * step_m);
+    T.linear() = Eigen::AngleAxisd(0.01 * step_m, Eigen::Vector3d::UnitZ()).toRotationMatrix() * T.linear();
+    const int reused_before = search.stats().reused;
+    const Correspondences cached = findCorrespondences(map, scan_edges, scan_planes, T, Eigen::Isometry3d::Identity(),
+                                                       cfg, &search);
+    const Correspondences fresh = findCorrespondences(map, scan_edges, scan_planes, T, Eigen::Isometry3d::Identity(), cfg);
+    INFO("step " << step_m << " m: " << fresh.stats.summary());
+    REQUIRE(fresh.planes.size() > 100);  // the comparison is not between empty sets
+    REQUIRE(sameCorrespondences(cached, fresh));
+    if (std::abs(step_m) > 0.0 && std::abs(step_m) <= 0.01) reused_small_moves += search.stats().reused - reused_before;
+  }
+  // Moves of <= 1 cm against map spacings of ~0.2 m: most of the 3 x 600 queries are reused.
+  CHECK(reused_small_moves > 900);
+  // A changed map invalidates the cache: every query searches again, and the answers follow the
+  // new map.
+  map.insertKeyframe(1, map_edges, std::vector<Eigen::Vector3d>(map_planes.begin(), map_planes.begin() + 1000));
+  const int searches_before = search.stats().searches;
+  const Correspondences cached = findCorrespondences(map, scan_edges, scan_planes, T, Eigen::Isometry3d::Identity(),
+                                                     cfg, &search);
+  CHECK(search.stats().searches - searches_before == static_cast<int>(scan_edges.size() + scan_planes.size()));
+  REQUIRE(sameCorrespondences(
+      cached, findCorrespondences(map, scan_edges, scan_planes, T, Eigen::Isometry3d::Identity(), cfg)));
+}

@@ -203,3 +203,34 @@ TEST_CASE("motion model refuses samples that do not cover the frame", "[lidar][d
   CHECK_THROWS_AS(bodySamplesFromImuOdometer(s.imu(200.0), odo, s.gyro_bias_b, 1.0, s.T_b_o, 0.02),
                   std::invalid_argument);
 }
+
+TEST_CASE("deskewing a frame equals T_lref_l applied point by point, for both references and rotation-only",
+          "[lidar][deskew]") {
+  Setup s;
+  const PreprocessedFrame pre = preprocess(s.frame, PreprocessConfig{});
+  REQUIRE(pre.points.size() > 1000);
+  for (bool rotation_only : {false, true}) {
+    MotionModelConfig mc;
+    mc.rotation_only = rotation_only;
+    MotionModel model(bodySamplesFromImuOdometer(s.imu(400.0), s.odometer(100.0), s.gyro_bias_b, s.odom_scale,
+                                                 s.T_b_o, mc.max_extrapolation_s),
+                      s.tBegin(), s.tEnd(), s.T_b_l, mc);
+    for (double t_ref : {s.tEnd(), s.tBegin(), 0.5 * (s.tBegin() + s.tEnd())}) {
+      model.setReferenceTime(t_ref);
+      const PreprocessedFrame out = deskew(pre, model);
+      REQUIRE(out.points.size() == pre.points.size());
+      double max_m = 0.0;
+      for (std::size_t i = 0; i < pre.points.size(); ++i) {
+        const io::LidarPoint& p = pre.points[i];
+        const Eigen::Vector3d q = model.T_lref_l(pre.t + double(p.time_offset_s)) * Eigen::Vector3d(p.x, p.y, p.z);
+        max_m = std::max(max_m, (q - Eigen::Vector3d(out.points[i].x, out.points[i].y, out.points[i].z)).norm());
+        REQUIRE(out.points[i].time_offset_s == p.time_offset_s);
+        REQUIRE(out.points[i].intensity == p.intensity);
+      }
+      // Both round the same double transform to float (one ulp at <= 40 m: 3.8e-6 m); the
+      // per-frame factoring changes only the double rounding (~1e-14 m).
+      INFO("rotation only " << rotation_only << ", t_ref " << t_ref);
+      CHECK(max_m < 1e-5);
+    }
+  }
+}

@@ -182,3 +182,43 @@ TEST_CASE("feature config errors name the key", "[lidar][features]") {
   CHECK_THROWS_AS(c.validate(), ConfigError);
   CHECK_NOTHROW(lt::featureConfig().validate());
 }
+
+TEST_CASE("a reused workspace, two threads or shuffled input order give the same features", "[lidar][features]") {
+  const PreprocessedFrame pre = scanOf(lt::boxRoom(), 0.02);
+  for (int lines : {1, 6}) {
+    FeatureConfig cfg = lt::featureConfig();
+    cfg.interleaved_lines = lines;
+    const FeatureSet ref = extractFeatures(pre, cfg);
+    INFO("interleaved lines " << lines);
+    REQUIRE(ref.edges_l.size() > 10);  // the comparisons below are not between empty sets
+    REQUIRE(ref.planes_l.size() > 100);
+    auto same = [&](const FeatureSet& f) {
+      return f.edges_l == ref.edges_l && f.planes_l == ref.planes_l && f.stats.segments == ref.stats.segments &&
+             f.stats.occluded == ref.stats.occluded && f.stats.grazing == ref.stats.grazing &&
+             f.stats.no_neighbourhood == ref.stats.no_neighbourhood &&
+             f.stats.edge_candidates == ref.stats.edge_candidates &&
+             f.stats.plane_candidates == ref.stats.plane_candidates;
+    };
+    // One workspace over frames of different sizes (it must not keep state that matters).
+    FeatureWorkspace ws;
+    PreprocessedFrame half = pre;
+    half.points.resize(pre.points.size() / 2);
+    half.slot.resize(pre.slot.size() / 2);
+    CHECK(same(extractFeatures(pre, cfg, &ws)));
+    (void)extractFeatures(half, cfg, &ws);
+    CHECK(same(extractFeatures(pre, cfg, &ws)));
+    // Threads split only independent per-point work.
+    FeatureConfig threaded = cfg;
+    threaded.threads = 2;
+    CHECK(same(extractFeatures(pre, threaded, &ws)));
+    // The per-laser sequence comes from the point times: reversing the input order (so that
+    // every laser needs the in-laser sort) changes nothing.
+    PreprocessedFrame reversed = pre;
+    std::reverse(reversed.points.begin(), reversed.points.end());
+    CHECK(same(extractFeatures(reversed, cfg)));
+  }
+  FeatureConfig bad = lt::featureConfig();
+  bad.threads = 0;
+  CHECK_THROWS_AS(extractFeatures(pre, bad), ConfigError);
+  CHECK_THROWS_AS(bad.validate(), ConfigError);
+}

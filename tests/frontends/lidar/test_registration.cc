@@ -241,3 +241,43 @@ TEST_CASE("registration without overlap fails with a message naming the correspo
                                        Eigen::Isometry3d::Identity(), bad),
                     raillomer::ConfigError);
 }
+
+TEST_CASE("the dense Levenberg-Marquardt and the Ceres solver give the same registration", "[lidar]") {
+  std::mt19937 rng(35);
+  const Scene scene = streetScene();
+  LocalMap map;
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Isometry3d T_w_l = pose(0.8 * k, 0.05 * k, 0.0, 0.1 * k, -0.1 * k, 0.5 * k);
+    const Features f = sampleScan(scene, T_w_l, rng, kMapDensityM2 / 3, kMapLineDensityM / 3, 40.0);
+    map.insertKeyframe(static_cast<std::uint64_t>(k), transformed(f.edges, T_w_l), transformed(f.planes, T_w_l));
+  }
+  const Eigen::Isometry3d T_w_l3 = pose(2.4, 0.15, 0.01, 0.3, -0.3, 1.5);
+  const Features scan = sampleScan(scene, T_w_l3, rng, kScanDensityM2, kScanLineDensityM, 40.0);
+  const Eigen::Isometry3d guess = pose(2.2, 0.1, 0.0, 0.2, -0.2, 1.0);
+  RegistrationConfig lm_cfg, ceres_cfg;
+  lm_cfg.solver = "dense_lm";
+  ceres_cfg.solver = "ceres";
+  const RegistrationResult lm = registerScanToMap(map, scan.edges, scan.planes, guess, Eigen::Isometry3d::Identity(), lm_cfg);
+  const RegistrationResult cs =
+      registerScanToMap(map, scan.edges, scan.planes, guess, Eigen::Isometry3d::Identity(), ceres_cfg);
+  REQUIRE(lm.ok);
+  REQUIRE(cs.ok);
+  REQUIRE(lm.converged);
+  REQUIRE(cs.converged);
+  CHECK(poseError(lm.T_w_b, T_w_l3).translation_m < kTolTranslationM);
+  CHECK(poseError(lm.T_w_b, T_w_l3).rotation_deg < kTolRotationDeg);
+  // Same cost, same correspondences, same trust-region rules and stopping tests: the two differ
+  // only by the rounding of sums in another order (1e-6 m / 1e-6 deg: far below any outer
+  // update, 1e4 x below the error budget).
+  const PoseError d = poseError(lm.T_w_b, cs.T_w_b);
+  CHECK(d.translation_m < 1e-6);
+  CHECK(d.rotation_deg < 1e-6);
+  CHECK(lm.outer_iterations == cs.outer_iterations);
+  CHECK(lm.solver_iterations == cs.solver_iterations);
+  // The same information matrix within the pose difference's effect (1 %).
+  CHECK((lm.information - cs.information).norm() < 0.01 * cs.information.norm());
+  RegistrationConfig bad;
+  bad.solver = "gauss";
+  CHECK_THROWS_AS(registerScanToMap(map, scan.edges, scan.planes, guess, Eigen::Isometry3d::Identity(), bad),
+                  raillomer::ConfigError);
+}

@@ -18,6 +18,8 @@
 //          plane_max_rms_distance_m) and every point lies within plane_max_point_distance_m of
 //          the plane. -> LidarPlaneFactor (n_w, d_w).
 // Every threshold is in CorrespondenceConfig, with its unit and the reason for its value.
+#include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -152,10 +154,58 @@ struct Correspondences {
   CorrespondenceStats stats;
 };
 
-// Matches the scan features (in L) to the map at the pose guess T_w_l = T_w_b * T_b_l.
+// Neighbour sets of earlier searches, reused when a query point has moved so little that they
+// provably still hold its k nearest: a search returns the m = 2k nearest at q0 (the farthest at
+// d_m); at a query q with |q - q0| = delta every other map point is beyond d_m - delta, so when
+// the k-th nearest CANDIDATE of q is closer than that, the candidates' k nearest are q's k
+// nearest. Only the candidates' distances to q are computed (the same arithmetic as the k-d
+// tree's, sorted; an exact distance tie falls back to a search). The correspondences are the
+// same as without the cache, and registration's outer iterations, which move the pose by
+// millimetres to centimetres, cost a fraction of the searches. The cache belongs to one map
+// state: it is cleared when given another map, or the map changed (LocalMap::revision). Keep
+// one per registration or frame (a map destroyed and another built at the same address with
+// the same revision count would not be noticed), and one per thread.
+class CorrespondenceSearch {
+ public:
+  // Candidates kept per query, as a multiple of k (2: a gap of d_2k - d_k, typically a map
+  // spacing, survives moves of centimetres; the search for 2k costs ~1.3x that for k).
+  static constexpr int kCandidateFactor = 2;
+  struct Stats {
+    int searches = 0;  // k-d tree queries
+    int reused = 0;    // queries answered from the cache
+  };
+  const Stats& stats() const { return stats_; }
+
+  // Implementation state (used by findCorrespondences): per query, where its candidates were
+  // searched; the candidates themselves (nearest first) in one flat array per kind.
+  struct Entry {
+    Eigen::Vector3d q_w = Eigen::Vector3d::Zero();
+    double far_m = 0.0;  // every map point not among the candidates is at least this far from q_w
+    int count = 0;       // candidates (0: nothing cached)
+  };
+  // The k nearest of kind `kind` to q_w into out (nearest first); query `index` of that kind.
+  int kNearest(const LocalMap& map, FeatureKind kind, std::size_t index, const Eigen::Vector3d& q_w, int k,
+               MapNeighbor* out);
+  // Forgets every entry unless the map and its revision are those of the last call.
+  void bind(const LocalMap& map, std::size_t num_edges, std::size_t num_planes, int k);
+
+ private:
+  const LocalMap* map_ = nullptr;
+  std::uint64_t revision_ = 0;
+  int k_ = 0;
+  int m_ = 0;                                // candidates per query
+  std::vector<Entry> entries_[2];            // [Edge, Plane]
+  std::vector<MapNeighbor> candidates_[2];   // entry i's at [i * m_, (i + 1) * m_)
+  Stats stats_;
+};
+
+// Matches the scan features (in L) to the map at the pose guess T_w_l = T_w_b * T_b_l. With a
+// search cache (not null), earlier neighbour sets are reused where they are provably unchanged
+// (the result is the same).
 Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen::Vector3d>& edges_l,
                                     const std::vector<Eigen::Vector3d>& planes_l, const Eigen::Isometry3d& T_w_b,
-                                    const Eigen::Isometry3d& T_b_l, const CorrespondenceConfig& config);
+                                    const Eigen::Isometry3d& T_b_l, const CorrespondenceConfig& config,
+                                    CorrespondenceSearch* search = nullptr);
 
 // LidarEdgeFactor / LidarPlaneFactor on pose block `pose_key` with the extrinsic T_b_l fixed,
 // noise and robust kernel from the config. Edges first, then planes.

@@ -66,16 +66,26 @@ class MotionModel {
   // T_{B_ref B(t)}, T_{L_ref L(t)} for t in [tBegin, tEnd] (clamped to it).
   Eigen::Isometry3d T_bref_b(double t) const;
   Eigen::Isometry3d T_lref_l(double t) const;
+  // Every point p_l (at time frame_t + time_offset_s, clamped to the span) replaced by
+  // T_lref_l(t) p_l, in place: what deskewPoints does, with the constant factors of T_lref_l
+  // multiplied once (the same transform up to double rounding).
+  void deskewInPlace(double frame_t, std::vector<io::LidarPoint>* points) const;
   // Knots (times, T_{B_0 B(t_k)} with B_0 = B(tBegin)), for inspection.
   const std::vector<double>& knotTimes() const { return knot_t_; }
 
  private:
   Eigen::Isometry3d T_b0_b(double t) const;
+  // knot_q_[k - 1].slerp(alpha, knot_q_[k]) with the interval's angle cached: bit-identical to
+  // Eigen's slerp (same formula and operations), without its per-call acos.
+  Eigen::Quaterniond slerpKnots(std::size_t k, double alpha) const;
   double t_begin_ = 0.0, t_end_ = 0.0, t_ref_ = 0.0;
   bool rotation_only_ = false;
   std::vector<double> knot_t_;
   std::vector<Eigen::Quaterniond> knot_q_;  // R_{B_0 B_k}
   std::vector<Eigen::Vector3d> knot_p_;     // p_{B_0 B_k}
+  // Per knot interval k (index of its end knot): the dot product of its end rotations and, when
+  // they differ, theta = acos(|dot|) and sin(theta) (the constant part of the slerp).
+  std::vector<double> knot_dot_, knot_theta_, knot_sin_theta_;
   Eigen::Isometry3d T_b_l_ = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_l_b_ = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d T_bref_b0_ = Eigen::Isometry3d::Identity();

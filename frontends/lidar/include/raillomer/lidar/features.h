@@ -48,6 +48,7 @@
 // kSequence is the default.
 // Both outputs are then voxel down-sampled (edge_leaf_m, plane_leaf_m).
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -110,6 +111,14 @@ struct FeatureConfig {
   double edge_leaf_m = 0.2;   // m, edges are sparse and thin: a fine grid keeps their lines
   double plane_leaf_m = 0.4;  // m, planes are many: a coarser grid caps the cost of matching
 
+  // Threads of the per-point passes (count, 1-16; started per call and joined before it
+  // returns). Every point's roughness is computed independently, so the result does not depend
+  // on this. 1: on the shared 2-core machine (load 2.4-6) a second thread waited for a core
+  // and made a frame slower in wall time (sim-test-straight frames: 2.5 ms with 1 thread,
+  // 2.8-12.7 ms with 2, the same CPU time); 2 can only pay where a core is otherwise idle
+  // (not measured: the machine never was).
+  int threads = 1;
+
   void validate(const std::string& source = "<lidar features config>",
                 const std::string& key_prefix = "lidar.features") const;
 };
@@ -139,5 +148,29 @@ std::vector<float> sequenceRoughness(const PreprocessedFrame& frame, const Featu
                                      FeatureStats* stats = nullptr);
 
 FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& config);
+
+// Scratch buffers of extractFeatures, kept by the caller between frames: a frame then costs no
+// allocation beyond its output (the buffers of one 24 k-slot frame are ~1-2 MB, whose fresh
+// pages cost ~0.5 ms per sim-test-straight frame: 2.9 -> 2.4 ms CPU). Not shared: one
+// workspace per calling thread.
+class FeatureWorkspace {
+ public:
+  FeatureWorkspace();
+  ~FeatureWorkspace();
+  FeatureWorkspace(FeatureWorkspace&&) noexcept;
+  FeatureWorkspace& operator=(FeatureWorkspace&&) noexcept;
+  FeatureWorkspace(const FeatureWorkspace&) = delete;
+  FeatureWorkspace& operator=(const FeatureWorkspace&) = delete;
+
+  struct Buffers;  // defined in features.cc
+  Buffers& buffers() { return *buffers_; }
+
+ private:
+  std::unique_ptr<Buffers> buffers_;
+};
+
+// The same result as extractFeatures(frame, config), with the scratch buffers of `workspace`
+// (not null). Throws ConfigError for config.threads outside [1, 16].
+FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& config, FeatureWorkspace* workspace);
 
 }  // namespace raillomer::lidar

@@ -102,6 +102,9 @@ class LocalMap {
   // Live points of one kind in the window.
   std::size_t numPoints(FeatureKind kind) const;
   const LocalMapConfig& config() const;
+  // Incremented by every insertion or removal: a k-NN answer cached at one revision is stale at
+  // another (CorrespondenceSearch).
+  std::uint64_t revision() const;
 
  private:
   struct Impl;

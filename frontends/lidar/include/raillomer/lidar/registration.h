@@ -3,8 +3,9 @@
 // against a LocalMap, and scan-to-scan (a map of one scan).
 //
 // Outer loop (ICP-style): find correspondences at the current pose (correspondence.h), build
-// the edge/plane factors on one pose block x0 = T_w_b (extrinsic T_b_l fixed), solve with Ceres
-// through raillomer::FactorGraph (robust kernel from the config), and repeat with the new
+// the edge/plane factors on one pose block x0 = T_w_b (extrinsic T_b_l fixed), solve (a dense
+// 6-DoF Levenberg-Marquardt, or Ceres through raillomer::FactorGraph; robust kernel from the
+// config), and repeat with the new
 // pose until the pose update of an outer iteration is below the convergence thresholds or the
 // iteration cap is reached. Correspondences are re-found every outer iteration because the
 // nearest neighbours depend on the pose.
@@ -43,6 +44,12 @@ struct RegistrationConfig {
   int min_correspondences = 30;
   // Ceres threads per solve.
   int threads = 1;
+  // Solver of each outer iteration's pose problem: "dense_lm" (Levenberg-Marquardt on the 6x6
+  // normal equations from raillomer::linearize, the same cost, robust correction and manifold
+  // as the Ceres path, ~10 us per iteration) or "ceres" (FactorGraph::solve, DenseQR: a Ceres
+  // problem built per outer iteration, ~0.3 ms for 300 correspondences). Both stop after
+  // solver_iterations steps or a relative cost decrease below 1e-6 (Ceres' function tolerance).
+  std::string solver = "dense_lm";
 };
 
 // Throws ConfigError (file "RegistrationConfig") naming the field.
@@ -74,10 +81,12 @@ struct RegistrationResult {
 
 // Registers scan features (in L) to the map, from the guess T_w_b; T_b_l is the LiDAR extrinsic
 // (identity for a LiDAR-only problem where B = L).
+// `search` (optional): the neighbour cache of the outer iterations (see CorrespondenceSearch);
+// pass one to reuse it in a findCorrespondences call on the same map and features afterwards.
 RegistrationResult registerScanToMap(const LocalMap& map, const std::vector<Eigen::Vector3d>& edges_l,
                                      const std::vector<Eigen::Vector3d>& planes_l,
                                      const Eigen::Isometry3d& T_w_b_guess, const Eigen::Isometry3d& T_b_l,
-                                     const RegistrationConfig& config);
+                                     const RegistrationConfig& config, CorrespondenceSearch* search = nullptr);
 
 // Scan-to-scan: the target scan's features (in its own LiDAR frame, which plays W) form a map
 // of one scan; returns T_target_source in result.T_w_b (B = L).
