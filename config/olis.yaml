@@ -23,6 +23,17 @@ imu_odometer:
   odom_lateral_noise_density_mps_rthz: 0.02   # non-holonomic slack: sway of the body on its springs
   odom_vertical_noise_density_mps_rthz: 0.02  # bounce (4 mm at ~1-2 Hz: ~0.03 m/s peak)
   odom_scale_random_walk_floor_rts: 1.0e-4    # scale c drift when the calibration states none
+  wheel_slip:                    # odometer vs accelerometer (pipeline/wheel_slip.h); winter slip bursts
+    enabled: true                # of 5-30 % for 0.5-4 s otherwise bend velocity, scale and gyro bias
+    horizon_s: 1.0               # anchor trails the newest sample by 1 s while the wheel rolls
+    speed_average_s: 0.2         # 10 odometer samples at 50 Hz at each end: 0.02 -> 0.0065 m/s
+    threshold_mps: 0.08          # 0.02 m/s^2 accel error x 1 s + 6.5 sigma of the two averaged
+                                 # ends (0.009 m/s); a 5 % slip is caught from ~2 m/s on
+    release_mps: 0.04            # end of the episode when |d| < 0.04 m/s + accel_error x span
+    accel_error_mps2: 0.02       # along-track accel error: bias 1 mg + 0.1 deg of attitude
+    release_hold_s: 0.3
+    max_hold_s: 8.0              # 2x the longest burst; the accel error over 8 s ~0.15 m/s
+    speed_noise_density_mps_rthz: 1.0   # in slip frames: the forward speed carries ~nothing
 
 init:
   duration_s: 2.0                # IMU + odometer span for gravity: the body bounce/sway velocity
@@ -97,6 +108,7 @@ lidar:
       plane_min_eigen_ratio: 3.0
       plane_max_rms_distance_m: 0.05
       plane_min_width_m: 0.05
+      plane_min_incidence_deg: 0.0   # grazing planes (lidar/correspondence.h)
       edge_sigma_m: 0.05         # 2 cm range noise + surface departure over 1 m
       plane_sigma_m: 0.05
       robust_kernel: huber

@@ -17,6 +17,7 @@
 #include "commands.h"
 #include "raillomer/eval/metrics.h"
 #include "raillomer/graph/errors.h"
+#include "raillomer/io/dataset_format.h"
 #include "raillomer/io/dataset_reader.h"
 #include "raillomer/io/errors.h"
 #include "raillomer/io/text_format.h"
@@ -49,12 +50,31 @@ void usage(std::FILE* f) {
                "                     or groundtruth_states.csv when present\n"
                "  --sim SCENARIO     a simulated scenario: preset name (sim-test-straight, sim-hq-short, ...)\n"
                "                     or a scenario YAML path; ground truth from the simulator\n"
-               "  --out DIR          output folder: trajectory.tum, trajectory_online.tum, map.pcd,\n"
-               "                     timing.txt, summary.txt; with ground truth also ate.txt and\n"
-               "                     groundtruth.tum (100 Hz, the poses the ATE used)\n"
+               "  --out DIR          output folder: trajectory.tum, trajectory_online.tum, states.csv\n"
+               "                     (every state: pose, velocity, biases, odometer scale), map.pcd,\n"
+               "                     timing.txt, summary.txt; with ground truth also ate.txt,\n"
+               "                     groundtruth.tum (100 Hz, the poses the ATE used) and, from the\n"
+               "                     simulator or groundtruth_states.csv, groundtruth_states.csv (100 Hz)\n"
                "  --duration S       process only the first S seconds of data\n"
                "  --quiet            no progress lines\n"
                "Exit status: 0 done, 1 configuration, data or runtime error, 2 usage error.\n");
+}
+
+// The full states in the dataset's groundtruth_states.csv format (docs/DATASET.md), so an
+// estimate and its ground truth are read by the same code.
+void writeStatesCsv(const std::string& path, const std::vector<raillomer::io::GroundTruthState>& states) {
+  std::ofstream out(path);
+  if (!out) throw raillomer::io::DataError(path, 0, "cannot create the file");
+  out << raillomer::io::dataset::kGroundTruthStatesHeader << '\n';
+  for (const auto& s : states) {
+    out << std::llround(s.t * 1e9);
+    for (double v : {s.p_w_b.x(), s.p_w_b.y(), s.p_w_b.z(), s.q_w_b.x(), s.q_w_b.y(), s.q_w_b.z(), s.q_w_b.w(),
+                     s.v_w.x(), s.v_w.y(), s.v_w.z(), s.accel_bias.x(), s.accel_bias.y(), s.accel_bias.z(),
+                     s.gyro_bias.x(), s.gyro_bias.y(), s.gyro_bias.z(), s.odom_scale})
+      out << ',' << raillomer::io::formatDouble(v);
+    out << '\n';
+  }
+  if (!out) throw raillomer::io::DataError(path, 0, "write failed");
 }
 
 struct StageStats {
@@ -158,10 +178,13 @@ int runRun(int argc, char** argv) {
     std::unique_ptr<raillomer::io::SensorStream> stream;
     raillomer::pipeline::OlisRig rig;
     std::vector<raillomer::io::StampedPose> groundtruth;
+    std::vector<raillomer::io::GroundTruthState> groundtruth_states;
     std::string source;
     std::size_t gt_tick = 0, gt_every = 1;
     auto keepGroundTruth = [&](const raillomer::io::GroundTruthState& s) {
-      if (gt_tick++ % gt_every == 0) groundtruth.push_back({s.t, s.p_w_b, s.q_w_b});
+      if (gt_tick++ % gt_every != 0) return;
+      groundtruth.push_back({s.t, s.p_w_b, s.q_w_b});
+      groundtruth_states.push_back(s);
     };
     if (!sim_name.empty()) {
       const auto scenario = raillomer::sim::loadScenario(
@@ -221,6 +244,22 @@ int runRun(int argc, char** argv) {
     const auto traj = olis.trajectory();
     raillomer::io::writeTum((fs::path(out_dir) / "trajectory.tum").string(), traj);
     raillomer::io::writeTum((fs::path(out_dir) / "trajectory_online.tum").string(), olis.onlineTrajectory());
+    {
+      std::vector<raillomer::io::GroundTruthState> est;
+      est.reserve(olis.states().size());
+      for (const auto& e : olis.states()) {
+        raillomer::io::GroundTruthState s;
+        s.t = e.t;
+        s.p_w_b = e.T_w_b.translation();
+        s.q_w_b = Eigen::Quaterniond(e.T_w_b.rotation()).normalized();
+        s.v_w = e.v_w;
+        s.accel_bias = e.accel_bias;
+        s.gyro_bias = e.gyro_bias;
+        s.odom_scale = e.odom_scale;
+        est.push_back(s);
+      }
+      writeStatesCsv((fs::path(out_dir) / "states.csv").string(), est);
+    }
     const std::size_t map_points = olis.writeMap((fs::path(out_dir) / "map.pcd").string());
     const auto& st = olis.stats();
     const std::string table = timingTable(st.timing);
@@ -243,9 +282,9 @@ int runRun(int argc, char** argv) {
     summary << buf;
     std::snprintf(buf, sizeof buf,
                   "  registration ok %zu, failed %zu, rejected by the gate %zu; degenerate frames %zu; rail plane found %zu/%zu (%.1f %%), "
-                  "rail factors %zu; failed solves %zu\n",
+                  "rail factors %zu; failed solves %zu; wheel slip %zu episodes, %zu frames\n",
                   st.registration_ok, st.registration_failed, st.registration_rejected, st.degenerate_frames, st.rail_found, st.states,
-                  100.0 * st.rail_found / n, st.rail_factors, st.failed_solves);
+                  100.0 * st.rail_found / n, st.rail_factors, st.failed_solves, st.slip_episodes, st.slip_frames);
     summary << buf;
     if (!olis.states().empty()) {
       const auto& last = olis.states().back();
@@ -262,6 +301,8 @@ int runRun(int argc, char** argv) {
 
     std::string ate_text;
     if (!groundtruth.empty()) raillomer::io::writeTum((fs::path(out_dir) / "groundtruth.tum").string(), groundtruth);
+    if (!groundtruth_states.empty())
+      writeStatesCsv((fs::path(out_dir) / raillomer::io::dataset::kGroundTruthStatesFile).string(), groundtruth_states);
     if (!groundtruth.empty() && traj.size() >= 10) {
       try {
         // 4-DoF alignment (yaw + translation): without GNSS, OLIS sees gravity (roll and pitch are

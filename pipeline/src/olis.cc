@@ -106,7 +106,9 @@ struct Olis::Impl {
     bool has_rail = false;
   };
   LidarResult frontEnd(const io::LidarFrame& f, const Eigen::Quaterniond& q_w_b0, const Eigen::Vector3d& v_w0,
-                       const Vector6d& bias, double scale, OlisFrameTiming* timing);
+                       const Vector6d& bias, double scale, bool odometer_slipping, OlisFrameTiming* timing);
+  // Feeds the IMU samples in (t0, t1] to the slip detector; true when any of them is flagged.
+  bool detectSlip(double t0, double t1, const Eigen::Matrix3d& R_w_b, const Vector6d& bias, double scale);
 
   void addStateBlocks(std::uint64_t i, const Eigen::Isometry3d& T, const Eigen::Vector3d& v, const Vector6d& b,
                       double c);
@@ -119,6 +121,8 @@ struct Olis::Impl {
   OlisConfig config;
   OlisRig rig;
   factors::ImuOdomParams params;
+  factors::ImuOdomParams params_slip;  // params with the forward speed all but dropped
+  std::optional<WheelSlipDetector> slip_detector;
   Eigen::Isometry3d T_b_l, T_b_o;
   bool odo;
   std::optional<rail::RailExtractor> rail_extractor;
@@ -170,6 +174,9 @@ Olis::Impl::Impl(const OlisConfig& c, const OlisRig& r)
   params.odom_vertical_noise_density = c.odom_vertical_noise_density;
   params.odom_scale_random_walk = std::max(cal.odom_scale_random_walk, c.odom_scale_random_walk);
   params.reserve_samples = 128;
+  params_slip = params;
+  params_slip.odom_speed_noise_density = std::max(params.odom_speed_noise_density, c.slip_speed_noise_density);
+  if (odo && c.wheel_slip.enabled) slip_detector.emplace(c.wheel_slip);
 
   SlidingWindowOptions wopts;
   wopts.max_keyframes = c.window_states;
@@ -325,13 +332,13 @@ std::vector<io::OdometerSample> Olis::Impl::odoSpan(double t0, double t1) const 
 
 Olis::Impl::LidarResult Olis::Impl::frontEnd(const io::LidarFrame& f, const Eigen::Quaterniond& q_w_b0,
                                              const Eigen::Vector3d& v_w0, const Vector6d& bias, double scale,
-                                             OlisFrameTiming* timing) {
+                                             bool odometer_slipping, OlisFrameTiming* timing) {
   LidarResult out;
   const double t1 = f.t + f.duration_s;
   auto t0 = Clock::now();
   const std::vector<io::ImuSample> imu_span = imuSpan(f.t, t1);
   std::vector<lidar::BodyMotionSample> body;
-  if (odo) {
+  if (odo && !odometer_slipping) {
     body = lidar::bodySamplesFromImuOdometer(imu_span, odoSpan(f.t, t1), bias.tail<3>(), scale, T_b_o,
                                              config.lidar.deskew.max_extrapolation_s);
   } else {
@@ -363,6 +370,24 @@ Olis::Impl::LidarResult Olis::Impl::frontEnd(const io::LidarFrame& f, const Eige
     timing->rail_ms += msSince(t0);
   }
   return out;
+}
+
+bool Olis::Impl::detectSlip(double t0, double t1, const Eigen::Matrix3d& R_w_b, const Vector6d& bias, double scale) {
+  if (!slip_detector) return false;
+  // Acceleration of the vehicle in B: a_b = (f - b_a) - R_w_b^T g^W; along O's x axis. The
+  // attitude of state i serves the whole 0.1 s frame (its tilt changes by far less than the
+  // 0.1 deg the estimate is good to), and the lever-arm terms (omega ~ 2e-3 rad/s) are negligible.
+  const Eigen::Vector3d g_b = R_w_b.transpose() * Eigen::Vector3d(0.0, 0.0, params.gravity_mps2);
+  const Eigen::Vector3d x_o_b = T_b_o.rotation().col(0);
+  bool any = false;
+  for (const auto& s : imu) {
+    if (s.t <= t0 + kSameTimeS) continue;
+    if (s.t > t1 + kSameTimeS) break;
+    const double a_x = x_o_b.dot(s.accel_b - bias.head<3>() - g_b);
+    any = slip_detector->add(s.t, scale * speedAt(s.t), a_x) || any;
+  }
+  stats.slip_episodes = static_cast<std::size_t>(slip_detector->episodes());
+  return any;
 }
 
 void Olis::Impl::addStateBlocks(std::uint64_t i, const Eigen::Isometry3d& T, const Eigen::Vector3d& v,
@@ -412,7 +437,7 @@ bool Olis::Impl::initialize(const io::LidarFrame& f) {
   OlisFrameTiming timing;
   timing.t = t1;
   const Eigen::Vector3d v_w0 = g.v_w;
-  LidarResult lr = frontEnd(f, g.q_w_b, v_w0, b0, c0, &timing);
+  LidarResult lr = frontEnd(f, g.q_w_b, v_w0, b0, c0, false, &timing);
 
   const std::uint64_t k = 0;
   info[k].t = t1;
@@ -495,13 +520,16 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
   const std::uint64_t k = i + 1;
   auto t0 = Clock::now();
 
-  // 1. Preintegration from state i to t1 and the prediction.
+  // 1. Preintegration from state i to t1 and the prediction; in a frame with wheel slip the
+  // odometer's forward speed is all but dropped.
   const OlisStateEstimate ei = readState(i);
   Vector6d b_i;
   b_i << ei.accel_bias, ei.gyro_bias;
+  const bool slipping = detectSlip(ei.t, t1, ei.T_w_b.rotation(), b_i, ei.odom_scale);
+  if (slipping) ++stats.slip_frames;
   ImuOdoSample last = sampleAt(ei.t);
-  auto pre = std::make_shared<factors::PreintegratedImuOdom>(params, b_i, ei.odom_scale, last.acc_b, last.gyro_b,
-                                                             last.speed);
+  auto pre = std::make_shared<factors::PreintegratedImuOdom>(slipping ? params_slip : params, b_i, ei.odom_scale,
+                                                             last.acc_b, last.gyro_b, last.speed);
   auto integrate = [&](const ImuOdoSample& s) {
     const double dt = s.t - last.t;
     if (dt <= kSameTimeS) return;
@@ -533,7 +561,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
   // Motion at the frame start for the IMU-only deskew: the state i estimate (frames are
   // contiguous, so the frame starts at state i's time).
   const Eigen::Quaterniond q_i(R_i);
-  LidarResult lr = frontEnd(f, q_i, ei.v_w, b_i, ei.odom_scale, &timing);
+  LidarResult lr = frontEnd(f, q_i, ei.v_w, b_i, ei.odom_scale, slipping, &timing);
 
   // 3. Registration from the prediction, degeneracy-aware, then the window's LiDAR factors.
   t0 = Clock::now();

@@ -67,6 +67,7 @@ void readCorrespondence(YamlSection s, lidar::CorrespondenceConfig* c) {
   c->plane_min_eigen_ratio = s.number("plane_min_eigen_ratio", "a number >= 1", 1.0);
   c->plane_max_rms_distance_m = s.positive("plane_max_rms_distance_m", "m");
   c->plane_min_width_m = s.nonNegative("plane_min_width_m", "m");
+  c->plane_min_incidence_deg = s.nonNegative("plane_min_incidence_deg", "deg; 0 = off");
   c->edge_sigma_m = s.positive("edge_sigma_m", "m");
   c->plane_sigma_m = s.positive("plane_sigma_m", "m");
   c->robust_kernel = s.string("robust_kernel", {"huber", "cauchy", "none"});
@@ -190,6 +191,23 @@ OlisConfig loadOlisConfig(const std::string& path) {
     c.odom_lateral_noise_density = s.positive("odom_lateral_noise_density_mps_rthz", "m/s/sqrt(Hz)");
     c.odom_vertical_noise_density = s.positive("odom_vertical_noise_density_mps_rthz", "m/s/sqrt(Hz)");
     c.odom_scale_random_walk = s.positive("odom_scale_random_walk_floor_rts", "1/sqrt(s)");
+    YamlSection w = s.section("wheel_slip");
+    c.wheel_slip.enabled = w.boolean("enabled");
+    c.wheel_slip.horizon_s = w.positive("horizon_s", "s");
+    c.wheel_slip.speed_average_s = w.nonNegative("speed_average_s", "s");
+    c.wheel_slip.threshold_mps = w.positive("threshold_mps", "m/s");
+    c.wheel_slip.release_mps = w.positive("release_mps", "m/s");
+    c.wheel_slip.accel_error_mps2 = w.nonNegative("accel_error_mps2", "m/s^2");
+    c.wheel_slip.release_hold_s = w.nonNegative("release_hold_s", "s");
+    c.wheel_slip.max_hold_s = w.positive("max_hold_s", "s");
+    c.slip_speed_noise_density = w.positive("speed_noise_density_mps_rthz", "m/s/sqrt(Hz)");
+    if (c.wheel_slip.release_mps > c.wheel_slip.threshold_mps)
+      throw ConfigError(path, w.line(), "imu_odometer.wheel_slip.release_mps", "at most threshold_mps",
+                        std::to_string(c.wheel_slip.release_mps));
+    if (c.wheel_slip.max_hold_s <= c.wheel_slip.horizon_s)
+      throw ConfigError(path, w.line(), "imu_odometer.wheel_slip.max_hold_s", "greater than horizon_s",
+                        std::to_string(c.wheel_slip.max_hold_s));
+    w.finish();
     s.finish();
   }
   {

@@ -80,6 +80,10 @@ void validate(const CorrespondenceConfig& c) {
   requirePositive(c.plane_max_point_distance_m, "plane_max_point_distance_m", "a distance > 0 m");
   requirePositive(c.plane_max_rms_distance_m, "plane_max_rms_distance_m", "a distance > 0 m");
   requirePositive(c.plane_min_width_m, "plane_min_width_m", "a distance > 0 m");
+  if (!(c.plane_min_incidence_deg >= 0.0 && c.plane_min_incidence_deg < 90.0)) {
+    throw ConfigError("CorrespondenceConfig", 0, "plane_min_incidence_deg", "an angle in [0, 90) deg (0 = off)",
+                      std::to_string(c.plane_min_incidence_deg));
+  }
   requirePositive(c.edge_max_rms_distance_m, "edge_max_rms_distance_m", "a distance > 0 m");
   requirePositive(c.edge_sigma_m, "edge_sigma_m", "a standard deviation > 0 m");
   requirePositive(c.plane_sigma_m, "plane_sigma_m", "a standard deviation > 0 m");
@@ -205,6 +209,7 @@ Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen
     out.edges.push_back({p_l, fit.centroid_w - half * fit.direction_w, fit.centroid_w + half * fit.direction_w});
     ++out.stats.edge_accepted;
   }
+  const double min_sin_incidence = std::sin(config.plane_min_incidence_deg * 3.14159265358979323846 / 180.0);
   for (const Eigen::Vector3d& p_l : planes_l) {
     ++out.stats.plane_queries;
     const int n = map.kNearest(FeatureKind::Plane, T_w_l * p_l, k, nb);
@@ -212,6 +217,13 @@ Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen
     if (fit.status != FitStatus::Ok) {
       ++out.stats.plane_rejected[statusIndex(fit.status)];
       continue;
+    }
+    if (min_sin_incidence > 0.0) {
+      const double r = p_l.norm();
+      if (r > 0.0 && std::abs(fit.normal_w.dot(T_w_l.linear() * p_l)) < min_sin_incidence * r) {
+        ++out.stats.plane_grazing;
+        continue;
+      }
     }
     out.planes.push_back({p_l, fit.normal_w, fit.offset_w});
     ++out.stats.plane_accepted;

@@ -110,6 +110,8 @@ struct OlisStats {
   std::size_t rail_found = 0, rail_factors = 0;
   std::size_t lidar_factors = 0;       // edge + plane factors added to the window
   std::size_t failed_solves = 0;
+  std::size_t slip_frames = 0;    // frames whose odometer speed was flagged (wheel_slip.h)
+  std::size_t slip_episodes = 0;  // slip / slide episodes detected
   std::size_t input_points = 0, preprocessed_points = 0, edge_features = 0, plane_features = 0;
   std::optional<GravityInitResult> init;
   std::vector<OlisFrameTiming> timing;  // one per processed frame

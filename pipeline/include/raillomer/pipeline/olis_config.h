@@ -21,6 +21,7 @@
 #include "raillomer/lidar/local_map.h"
 #include "raillomer/lidar/preprocess.h"
 #include "raillomer/lidar/registration.h"
+#include "raillomer/pipeline/wheel_slip.h"
 #include "raillomer/rail/rail_extractor.h"
 
 namespace raillomer::pipeline {
@@ -116,6 +117,12 @@ struct OlisConfig {
   double odom_lateral_noise_density = 0.01;
   double odom_vertical_noise_density = 0.01;
   double odom_scale_random_walk = 1e-4;  // 1/sqrt(s), floor for the scale random walk
+  // Wheel slip / slide (wheel_slip.h): frames in which the odometer disagrees with the
+  // accelerometer get this forward-speed density instead (m/s/sqrt(Hz): large = the forward
+  // speed carries almost nothing; the non-holonomic rows keep theirs) and the IMU-propagated
+  // velocity for their deskew.
+  WheelSlipConfig wheel_slip;
+  double slip_speed_noise_density = 1.0;
   OlisInitConfig init;
   OlisKeyframeConfig keyframes;
   OlisMapConfig map;

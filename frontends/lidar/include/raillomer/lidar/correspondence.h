@@ -84,6 +84,13 @@ struct CorrespondenceConfig {
   // map (5 points within a few cm: the normal's tilt error ~ noise / width is then tens of
   // degrees), which is why maps are voxel-downsampled (>= 0.1 m) before matching.
   double plane_min_width_m = 0.05;
+  // Plane: smallest angle between the scan ray and the fitted plane, deg (0 = off). On a rough
+  // surface seen at grazing incidence (ballast and grass from a level sensor at 1-2 m: every
+  // ground return beyond ~20 m is under 5 deg) the visible part of the roughness depends on the
+  // viewing distance: the tops are seen from afar, the valleys only from near. The apparent
+  // surface then moves with the viewpoint and pulls the registration (height and pitch) towards
+  // the poses the map was built from.
+  double plane_min_incidence_deg = 0.0;
   // Residual noise of an accepted correspondence, m (1 sigma): 2 cm range noise plus the
   // surface's departure from a line/plane over the 1 m neighbourhood. Sets the factors' weight
   // (their information matrix is that of sigma).
@@ -140,6 +147,7 @@ struct PlaneCorrespondence {
 struct CorrespondenceStats {
   int edge_queries = 0, edge_accepted = 0;
   int plane_queries = 0, plane_accepted = 0;
+  int plane_grazing = 0;  // planes fitted but refused by plane_min_incidence_deg
   // Rejections by reason (index = FitStatus), edges and planes.
   int edge_rejected[kNumFitStatus] = {};
   int plane_rejected[kNumFitStatus] = {};
