@@ -89,6 +89,8 @@ void registerAll(FactorRegistry& registry) {
   registry.add(family("visual_point", 2, "point reprojection with inverse depth anchored in the first observing "
                                          "keyframe, normalized image plane (paper eq. 4, r_M)"));
   registry.add(family("depth_prior", 1, "inverse-depth prior from LiDAR depth association (paper Sec. IV-C), 1/m"));
+  registry.add(family("lidar_depth", 1, "LiDAR depth of a visual point found in a later frame j than its anchor: "
+                                        "1/z_j - 1/d_j (paper Sec. IV-C), 1/m"));
   registry.add(family("visual_line", 2, "signed distances of both segment endpoints to the projected line "
                                         "(paper eq. 16, which uses the midpoint only), normalized plane"));
   registry.add(family("vanishing_point", 2, "vanishing direction n_c x (R_c_w n_w) in 2 tangent coordinates "
