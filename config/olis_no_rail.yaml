@@ -23,6 +23,9 @@ imu_odometer:
   odom_lateral_noise_density_mps_rthz: 0.02   # non-holonomic slack: sway of the body on its springs
   odom_vertical_noise_density_mps_rthz: 0.02  # bounce (4 mm at ~1-2 Hz: ~0.03 m/s peak)
   odom_scale_random_walk_floor_rts: 1.0e-4    # scale c drift when the calibration states none
+  nonholonomic_at_track_origin: true  # no-side-slip constraints at the car body's reference point
+                                 # between the bogies (origin of the track frame), not at the axle:
+                                 # an axle off that point slides sideways in the body in curves
   wheel_slip:                    # odometer vs accelerometer (pipeline/wheel_slip.h); winter slip bursts
     enabled: true                # of 5-30 % for 0.5-4 s otherwise bend velocity, scale and gyro bias
     horizon_s: 1.0               # anchor trails the newest sample by 1 s while the wheel rolls

@@ -158,6 +158,14 @@ Olis::Impl::Impl(const OlisConfig& c, const OlisRig& r)
   const io::Calibration& cal = rig.calibration;
   T_b_l = cal.T_b_l;
   T_b_o = cal.T_b_o;
+  if (odo && c.nonholonomic_at_track_origin) {
+    if (!rig.T_track_l)
+      throw std::invalid_argument("Olis: imu_odometer.nonholonomic_at_track_origin is on but the rig '" + cal.rig_name +
+                                  "' has no track frame: add its nominal LiDAR mounting under rail.track_mountings in " +
+                                  c.source_file + " or set the option to false");
+    // The track frame's origin in B: T_b_track = T_b_l T_track_l^-1. O keeps its axes.
+    T_b_o.translation() = (T_b_l * rig.T_track_l->inverse()).translation();
+  }
   params.gravity_mps2 = cal.gravity;
   params.accel_noise_density = cal.imu.accel_noise_density * c.imu_noise_scale;
   params.gyro_noise_density = cal.imu.gyro_noise_density * c.imu_noise_scale;

@@ -193,6 +193,7 @@ OlisConfig loadOlisConfig(const std::string& path) {
     c.odom_lateral_noise_density = s.positive("odom_lateral_noise_density_mps_rthz", "m/s/sqrt(Hz)");
     c.odom_vertical_noise_density = s.positive("odom_vertical_noise_density_mps_rthz", "m/s/sqrt(Hz)");
     c.odom_scale_random_walk = s.positive("odom_scale_random_walk_floor_rts", "1/sqrt(s)");
+    c.nonholonomic_at_track_origin = s.boolean("nonholonomic_at_track_origin");
     YamlSection w = s.section("wheel_slip");
     c.wheel_slip.enabled = w.boolean("enabled");
     c.wheel_slip.horizon_s = w.positive("horizon_s", "s");

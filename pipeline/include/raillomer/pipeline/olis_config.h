@@ -122,6 +122,16 @@ struct OlisConfig {
   // speed carries almost nothing; the non-holonomic rows keep theirs) and the IMU-propagated
   // velocity for their deskew.
   WheelSlipConfig wheel_slip;
+  // Where the non-holonomic constraints (no lateral, no vertical velocity) apply. A wheelset
+  // runs along the track tangent at ITS position, but O is fixed to the car body, which is
+  // tangent to the track only at its reference point between the bogies: in a curve of radius
+  // R an axle x m from that point moves sideways in the body by v x / R (sim-hq-short: 2 m
+  // behind it in the 500 m curve at 17 m/s, 0.07 m/s, 3x the lateral slack), and the window
+  // answers by turning less than the gyroscope: the yaw gyro bias absorbs it. true: the
+  // constraints (and the forward speed, equal there to 1e-6 relative) are applied at the
+  // origin of the rig's track frame (rail.track_mountings / the simulator's vehicle frame,
+  // which must be that reference point); false: at the odometer's own origin.
+  bool nonholonomic_at_track_origin = true;
   double slip_speed_noise_density = 1.0;
   OlisInitConfig init;
   OlisKeyframeConfig keyframes;
