@@ -14,7 +14,9 @@ window:
   solver:
     linear_solver: DENSE_SCHUR   # ~8 x 16 tangent dims, no landmarks: dense is fastest
     max_iterations: 4            # the new state starts at the registered pose: a few LM steps suffice
-    max_solve_time_s: 0.03       # wall-clock cap per window solve, s
+    max_solve_time_s: 1.0        # safety cap only: max_iterations bounds the solve; a tight wall-clock
+                                 # cap (0.03 s) made results depend on the machine load (sim-ch-short:
+                                 # ATE 0.078 % and 0.156 % for the same configuration and seed)
     threads: 2                   # the machine's cores
 
 imu_odometer:

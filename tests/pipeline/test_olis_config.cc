@@ -88,7 +88,7 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
   const std::string base = readText(kConfigDir + "/olis.yaml");
 
   SECTION("missing key") {
-    const std::string text = replaced(base, "    max_solve_time_s: 0.03", "");
+    const std::string text = replaced(base, "    max_solve_time_s: 1.0", "");
     const std::string path = writeTemp("olis_missing", text);
     const ConfigError e = loadError(path);
     CHECK(e.file() == path);
