@@ -4,13 +4,12 @@
 #include <stdexcept>
 #include <string>
 
-#include "raillomer/graph/so3.h"
+#include "anchored_point.h"
 
 namespace raillomer::factors {
 namespace {
 
 using Row3 = Eigen::Matrix<double, 1, 3>;
-using Row6 = Eigen::Matrix<double, 1, 6>;
 
 double checkedDepth(double depth_m) {
   if (!(std::isfinite(depth_m) && depth_m > 0.0))
@@ -65,28 +64,9 @@ LidarDepthFactor::LidarDepthFactor(Key anchor_pose, Key frame_pose, Key inverse_
 }
 
 bool LidarDepthFactor::evaluate(const double* const* parameters, double* residual, double** jacobians) const {
-  const Eigen::Map<const Eigen::Vector3d> p_w_a(parameters[0]);
-  const Eigen::Map<const Eigen::Quaterniond> q_w_a(parameters[0] + 3);
-  const Eigen::Map<const Eigen::Vector3d> p_w_j(parameters[1]);
-  const Eigen::Map<const Eigen::Quaterniond> q_w_j(parameters[1] + 3);
-  const double rho = parameters[2][0];
-  Eigen::Matrix3d R_b_c;
-  Eigen::Vector3d t_b_c;
-  if (estimate_extrinsic_) {
-    t_b_c = Eigen::Map<const Eigen::Vector3d>(parameters[3]);
-    R_b_c = Eigen::Map<const Eigen::Quaterniond>(parameters[3] + 3).toRotationMatrix();
-  } else {
-    t_b_c = T_b_c_.translation();
-    R_b_c = T_b_c_.rotation();
-  }
-  const Eigen::Matrix3d R_w_a = q_w_a.toRotationMatrix();
-  const Eigen::Matrix3d R_j_w = q_w_j.toRotationMatrix().transpose();
-  const Eigen::Matrix3d R_c_b = R_b_c.transpose();
-
-  const Eigen::Vector3d g_ba = R_b_c * u_a_ + rho * t_b_c;
-  const Eigen::Vector3d g_w = R_w_a * g_ba + rho * (p_w_a - p_w_j);
-  const Eigen::Vector3d g_bj = R_j_w * g_w;
-  const Eigen::Vector3d h = R_c_b * (g_bj - rho * t_b_c);
+  const detail::AnchoredPoint pt(parameters, estimate_extrinsic_, T_b_c_, u_a_);
+  const Eigen::Vector3d& h = pt.h;
+  const double rho = pt.rho;
 
   // w = 1 / z with z = max(h_z, c |h|) (cheirality clamp); dw/dh.
   const double n = h.norm();
@@ -104,44 +84,14 @@ bool LidarDepthFactor::evaluate(const double* const* parameters, double* residua
   else
     dw_dh << 0.0, 0.0, -w * w;
   const Row3 e = rho * dw_dh;  // dr/dh
-  const Row3 e_R_c_b = e * R_c_b;
-  const Row3 A = e_R_c_b * R_j_w;
-  if (jacobians[0]) {
-    Eigen::Map<Row6> J(jacobians[0]);
-    J.head<3>() = rho * A;
-    J.tail<3>() = -A * R_w_a * so3::hat(g_ba);
-  }
-  if (jacobians[1]) {
-    Eigen::Map<Row6> J(jacobians[1]);
-    J.head<3>() = -rho * A;
-    J.tail<3>() = e_R_c_b * so3::hat(g_bj);
-  }
-  if (jacobians[2]) jacobians[2][0] = w + e_R_c_b.dot(R_j_w * (R_w_a * t_b_c + p_w_a - p_w_j) - t_b_c);
-  if (estimate_extrinsic_ && jacobians[3]) {
-    Eigen::Map<Row6> J(jacobians[3]);
-    const Row3 A_w_a = A * R_w_a;  // e R_c_b R_j_w R_w_a
-    J.head<3>() = rho * (A_w_a - e_R_c_b);
-    J.tail<3>() = e * so3::hat(h) - A_w_a * R_b_c * so3::hat(u_a_);
-  }
+  pt.chainJacobians<1>(e, u_a_, estimate_extrinsic_, jacobians);
+  if (jacobians[2]) jacobians[2][0] += w;  // r = rho w: the direct term
   return true;
 }
 
 bool LidarDepthFactor::inFrontOfCamera(const double* const* parameters) const {
-  const Eigen::Map<const Eigen::Vector3d> p_w_a(parameters[0]);
-  const Eigen::Map<const Eigen::Quaterniond> q_w_a(parameters[0] + 3);
-  const Eigen::Map<const Eigen::Vector3d> p_w_j(parameters[1]);
-  const Eigen::Map<const Eigen::Quaterniond> q_w_j(parameters[1] + 3);
-  const double rho = parameters[2][0];
-  Eigen::Matrix3d R_b_c = T_b_c_.rotation();
-  Eigen::Vector3d t_b_c = T_b_c_.translation();
-  if (estimate_extrinsic_) {
-    t_b_c = Eigen::Map<const Eigen::Vector3d>(parameters[3]);
-    R_b_c = Eigen::Map<const Eigen::Quaterniond>(parameters[3] + 3).toRotationMatrix();
-  }
-  const Eigen::Vector3d g_ba = R_b_c * u_a_ + rho * t_b_c;
-  const Eigen::Vector3d g_w = q_w_a * g_ba + rho * (p_w_a - p_w_j);
-  const Eigen::Vector3d h = R_b_c.transpose() * (q_w_j.conjugate() * g_w - rho * t_b_c);
-  return rho > 0.0 && h.z() > 0.0;
+  const detail::AnchoredPoint pt(parameters, estimate_extrinsic_, T_b_c_, u_a_);
+  return pt.rho > 0.0 && pt.h.z() > 0.0;
 }
 
 }  // namespace raillomer::factors

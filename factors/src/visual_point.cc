@@ -4,13 +4,12 @@
 #include <stdexcept>
 #include <string>
 
-#include "raillomer/graph/so3.h"
+#include "anchored_point.h"
 
 namespace raillomer::factors {
 namespace {
 
 using Mat23 = Eigen::Matrix<double, 2, 3>;
-using Mat26 = Eigen::Matrix<double, 2, 6, Eigen::RowMajor>;
 
 void checkMeasurement(const Eigen::Vector2d& z, const char* what) {
   if (!z.allFinite())
@@ -95,20 +94,7 @@ VisualPointFactor::VisualPointFactor(Key anchor_pose, Key observer_pose, Key inv
 }
 
 Eigen::Vector3d VisualPointFactor::homogeneousPointInObserver(const double* const* parameters) const {
-  const Eigen::Map<const Eigen::Vector3d> p_w_a(parameters[0]);
-  const Eigen::Map<const Eigen::Quaterniond> q_w_a(parameters[0] + 3);
-  const Eigen::Map<const Eigen::Vector3d> p_w_j(parameters[1]);
-  const Eigen::Map<const Eigen::Quaterniond> q_w_j(parameters[1] + 3);
-  const double rho = parameters[2][0];
-  Eigen::Matrix3d R_b_c = T_b_c_.rotation();
-  Eigen::Vector3d t_b_c = T_b_c_.translation();
-  if (estimate_extrinsic_) {
-    t_b_c = Eigen::Map<const Eigen::Vector3d>(parameters[3]);
-    R_b_c = Eigen::Map<const Eigen::Quaterniond>(parameters[3] + 3).toRotationMatrix();
-  }
-  const Eigen::Vector3d g_ba = R_b_c * u_a_ + rho * t_b_c;
-  const Eigen::Vector3d g_w = q_w_a * g_ba + rho * (p_w_a - p_w_j);
-  return R_b_c.transpose() * (q_w_j.conjugate() * g_w - rho * t_b_c);
+  return detail::AnchoredPoint(parameters, estimate_extrinsic_, T_b_c_, u_a_).h;
 }
 
 bool VisualPointFactor::inFrontOfObserver(const double* const* parameters) const {
@@ -116,57 +102,12 @@ bool VisualPointFactor::inFrontOfObserver(const double* const* parameters) const
 }
 
 bool VisualPointFactor::evaluate(const double* const* parameters, double* residual, double** jacobians) const {
-  const Eigen::Map<const Eigen::Vector3d> p_w_a(parameters[0]);
-  const Eigen::Map<const Eigen::Quaterniond> q_w_a(parameters[0] + 3);
-  const Eigen::Map<const Eigen::Vector3d> p_w_j(parameters[1]);
-  const Eigen::Map<const Eigen::Quaterniond> q_w_j(parameters[1] + 3);
-  const double rho = parameters[2][0];
-  Eigen::Matrix3d R_b_c;
-  Eigen::Vector3d t_b_c;
-  if (estimate_extrinsic_) {
-    t_b_c = Eigen::Map<const Eigen::Vector3d>(parameters[3]);
-    R_b_c = Eigen::Map<const Eigen::Quaterniond>(parameters[3] + 3).toRotationMatrix();
-  } else {
-    t_b_c = T_b_c_.translation();
-    R_b_c = T_b_c_.rotation();
-  }
-  const Eigen::Matrix3d R_w_a = q_w_a.toRotationMatrix();
-  const Eigen::Matrix3d R_j_w = q_w_j.toRotationMatrix().transpose();
-  const Eigen::Matrix3d R_c_b = R_b_c.transpose();
-
-  const Eigen::Vector3d g_ba = R_b_c * u_a_ + rho * t_b_c;
-  const Eigen::Vector3d g_w = R_w_a * g_ba + rho * (p_w_a - p_w_j);
-  const Eigen::Vector3d g_bj = R_j_w * g_w;
-  const Eigen::Vector3d h = R_c_b * (g_bj - rho * t_b_c);
-
+  const detail::AnchoredPoint pt(parameters, estimate_extrinsic_, T_b_c_, u_a_);
   Eigen::Vector2d uv;
   Mat23 D;
-  if (!projectClamped(h, options_.min_cos_off_axis, &uv, jacobians ? &D : nullptr)) return false;
+  if (!projectClamped(pt.h, options_.min_cos_off_axis, &uv, jacobians ? &D : nullptr)) return false;
   Eigen::Map<Eigen::Vector2d>{residual} = uv - z_j_;
-  if (!jacobians) return true;
-
-  const Mat23 D_R_c_b = D * R_c_b;
-  const Mat23 A = D_R_c_b * R_j_w;
-  if (jacobians[0]) {
-    Eigen::Map<Mat26> J(jacobians[0]);
-    J.leftCols<3>() = rho * A;
-    J.rightCols<3>() = -A * R_w_a * so3::hat(g_ba);
-  }
-  if (jacobians[1]) {
-    Eigen::Map<Mat26> J(jacobians[1]);
-    J.leftCols<3>() = -rho * A;
-    J.rightCols<3>() = D_R_c_b * so3::hat(g_bj);
-  }
-  if (jacobians[2]) {
-    Eigen::Map<Eigen::Vector2d> J(jacobians[2]);
-    J = D_R_c_b * (R_j_w * (R_w_a * t_b_c + p_w_a - p_w_j) - t_b_c);
-  }
-  if (estimate_extrinsic_ && jacobians[3]) {
-    Eigen::Map<Mat26> J(jacobians[3]);
-    const Mat23 A_w_a = A * R_w_a;  // D R_c_b R_j_w R_w_a
-    J.leftCols<3>() = rho * (A_w_a - D_R_c_b);
-    J.rightCols<3>() = D * so3::hat(h) - A_w_a * R_b_c * so3::hat(u_a_);
-  }
+  if (jacobians) pt.chainJacobians<2>(D, u_a_, estimate_extrinsic_, jacobians);
   return true;
 }
 
