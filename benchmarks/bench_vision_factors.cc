@@ -12,6 +12,7 @@
 
 #include <benchmark/benchmark.h>
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/sized_cost_function.h>
 
 #include "autodiff_vision.h"
 #include "raillomer/factors/depth_prior.h"
@@ -185,7 +186,18 @@ void BM_VisualPoint_AutoDiff(benchmark::State& state) {
   runCost(state, cost, {fx.x_a.data(), fx.x_j.data(), &fx.rho});
 }
 
+// What the engine adds to Ceres for a depth prior (newCostFunction: the factor's dedicated
+// SizedCostFunction<1, 1>), called through the base pointer it returns, as Ceres calls it.
 void BM_DepthPrior_Analytic(benchmark::State& state) {
+  const Fixture& fx = fixture();
+  const std::unique_ptr<ceres::CostFunction> cost(raillomer::newCostFunction(
+      std::make_shared<raillomer::factors::DepthPriorFactor>(
+          L(0), 19.5, raillomer::factors::DepthPriorFactor::inverseDepthNoise(19.5, 0.05))));
+  runCost(state, *cost, {&fx.rho});
+}
+
+// The same factor through the generic adapter (what it cost before it had a dedicated one).
+void BM_DepthPrior_GenericAdapter(benchmark::State& state) {
   const Fixture& fx = fixture();
   const raillomer::FactorCostFunction cost(std::make_shared<raillomer::factors::DepthPriorFactor>(
       L(0), 19.5, raillomer::factors::DepthPriorFactor::inverseDepthNoise(19.5, 0.05)));
@@ -240,9 +252,10 @@ void runCostOpaque(benchmark::State& state, const ceres::CostFunction& cost_ref,
 
 void BM_DepthPrior_AnalyticVirtual(benchmark::State& state) {
   const Fixture& fx = fixture();
-  const raillomer::FactorCostFunction cost(std::make_shared<raillomer::factors::DepthPriorFactor>(
-      L(0), 19.5, raillomer::factors::DepthPriorFactor::inverseDepthNoise(19.5, 0.05)));
-  runCostOpaque(state, cost, {&fx.rho});
+  const std::unique_ptr<ceres::CostFunction> cost(raillomer::newCostFunction(
+      std::make_shared<raillomer::factors::DepthPriorFactor>(
+          L(0), 19.5, raillomer::factors::DepthPriorFactor::inverseDepthNoise(19.5, 0.05))));
+  runCostOpaque(state, *cost, {&fx.rho});
 }
 
 void BM_DepthPrior_AutoDiffVirtual(benchmark::State& state) {
@@ -250,6 +263,76 @@ void BM_DepthPrior_AutoDiffVirtual(benchmark::State& state) {
   const ceres::AutoDiffCostFunction<raillomer::bench::DepthPriorAutoDiff, 1, 1> cost(
       new raillomer::bench::DepthPriorAutoDiff(19.5));
   runCostOpaque(state, cost, {&fx.rho});
+}
+
+// Ceres' evaluator calls the cost functions of a problem one after another, each through a
+// base pointer, each on its own parameter block. For a residual whose evaluation is a couple of
+// flops, one call per benchmark iteration measures the harness (DoNotOptimize, ClobberMemory:
+// ~2 ns here, see BM_DepthPrior_FactorOnly) rather than the cost function; these evaluate 1024
+// depth priors per iteration, as a window with 1024 of them would, and report time per prior.
+void runDepthPriorBatch(benchmark::State& state, const std::vector<std::unique_ptr<ceres::CostFunction>>& costs) {
+  const size_t n = costs.size();
+  std::vector<double> rho(n), residual(n), jac(n);
+  for (size_t i = 0; i < n; ++i) rho[i] = 1.0 / (5.0 + 0.05 * static_cast<double>(i));
+  std::vector<const ceres::CostFunction*> ptrs;
+  for (const auto& c : costs) ptrs.push_back(c.get());
+  benchmark::DoNotOptimize(ptrs.data());
+  for (auto _ : state) {
+    for (size_t i = 0; i < n; ++i) {
+      const double* params[1] = {&rho[i]};
+      double* jacs[1] = {&jac[i]};
+      ptrs[i]->Evaluate(params, &residual[i], jacs);
+    }
+    benchmark::DoNotOptimize(residual.data());
+    benchmark::DoNotOptimize(jac.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(n));
+}
+
+constexpr int kDepthPriorBatch = 1024;
+
+double batchDepth(int i) { return 5.0 + 0.07 * i; }
+
+void BM_DepthPriorBatch_Analytic(benchmark::State& state) {
+  std::vector<std::unique_ptr<ceres::CostFunction>> costs;
+  for (int i = 0; i < kDepthPriorBatch; ++i)
+    costs.emplace_back(raillomer::newCostFunction(std::make_shared<raillomer::factors::DepthPriorFactor>(
+        L(i), batchDepth(i), raillomer::factors::DepthPriorFactor::inverseDepthNoise(batchDepth(i), 0.05))));
+  runDepthPriorBatch(state, costs);
+}
+
+void BM_DepthPriorBatch_AutoDiff(benchmark::State& state) {
+  std::vector<std::unique_ptr<ceres::CostFunction>> costs;
+  for (int i = 0; i < kDepthPriorBatch; ++i)
+    costs.emplace_back(new ceres::AutoDiffCostFunction<raillomer::bench::DepthPriorAutoDiff, 1, 1>(
+        new raillomer::bench::DepthPriorAutoDiff(batchDepth(i))));
+  runDepthPriorBatch(state, costs);
+}
+
+// The floor: a cost function that copies its parameter to the residual and writes a unit
+// Jacobian, the least any evaluation of a 1-D residual on a 1-D block can do.
+class CopyCost final : public ceres::SizedCostFunction<1, 1> {
+ public:
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    residuals[0] = parameters[0][0];
+    if (jacobians && jacobians[0]) jacobians[0][0] = 1.0;
+    return true;
+  }
+};
+
+void BM_DepthPriorBatch_CallFloor(benchmark::State& state) {
+  std::vector<std::unique_ptr<ceres::CostFunction>> costs;
+  for (int i = 0; i < kDepthPriorBatch; ++i) costs.emplace_back(new CopyCost());
+  runDepthPriorBatch(state, costs);
+}
+
+void BM_DepthPriorBatch_GenericAdapter(benchmark::State& state) {
+  std::vector<std::unique_ptr<ceres::CostFunction>> costs;
+  for (int i = 0; i < kDepthPriorBatch; ++i)
+    costs.emplace_back(new raillomer::FactorCostFunction(std::make_shared<raillomer::factors::DepthPriorFactor>(
+        L(i), batchDepth(i), raillomer::factors::DepthPriorFactor::inverseDepthNoise(batchDepth(i), 0.05))));
+  runDepthPriorBatch(state, costs);
 }
 
 void BM_LidarDepth_Analytic(benchmark::State& state) {
@@ -311,6 +394,11 @@ BENCHMARK(BM_VisualPoint_Analytic);
 BENCHMARK(BM_VisualPoint_AutoDiff);
 BENCHMARK(BM_DepthPrior_Analytic);
 BENCHMARK(BM_DepthPrior_AutoDiff);
+BENCHMARK(BM_DepthPrior_GenericAdapter);
+BENCHMARK(BM_DepthPriorBatch_Analytic);
+BENCHMARK(BM_DepthPriorBatch_AutoDiff);
+BENCHMARK(BM_DepthPriorBatch_GenericAdapter);
+BENCHMARK(BM_DepthPriorBatch_CallFloor);
 BENCHMARK(BM_DepthPrior_FactorOnly);
 BENCHMARK(BM_DepthPrior_AnalyticVirtual);
 BENCHMARK(BM_DepthPrior_AutoDiffVirtual);

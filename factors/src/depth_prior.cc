@@ -1,6 +1,8 @@
 #include "raillomer/factors/depth_prior.h"
 
 #include <cmath>
+
+#include <ceres/sized_cost_function.h>
 #include <stdexcept>
 #include <string>
 
@@ -17,6 +19,20 @@ double checkedDepth(double depth_m) {
   checkPositive(depth_m, "depth_m");
   return depth_m;
 }
+
+// Whitened r = w rho - w / depth; the vector(1) manifold's ambient and tangent Jacobians coincide.
+class DepthPriorCost final : public ceres::SizedCostFunction<1, 1> {
+ public:
+  DepthPriorCost(double w, double inv_depth) : w_(w), offset_(w * inv_depth) {}
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    residuals[0] = w_ * parameters[0][0] - offset_;
+    if (jacobians && jacobians[0]) jacobians[0][0] = w_;
+    return true;
+  }
+
+ private:
+  double w_, offset_;
+};
 
 }  // namespace
 
@@ -35,6 +51,16 @@ bool DepthPriorFactor::evaluate(const double* const* parameters, double* residua
   residual[0] = parameters[0][0] - inv_depth_;
   if (jacobians && jacobians[0]) jacobians[0][0] = 1.0;
   return true;
+}
+
+}  // namespace raillomer::factors
+
+namespace raillomer::factors {
+
+ceres::CostFunction* DepthPriorFactor::newDedicatedCostFunction() const {
+  double w = 1.0;
+  if (noise()) noise()->whitenResidual(&w);  // any 1-D model (isotropic, diagonal, R) is a scalar
+  return new DepthPriorCost(w, inv_depth_);
 }
 
 }  // namespace raillomer::factors

@@ -1,6 +1,7 @@
 #include "raillomer/graph/ceres_adapter.h"
 
 #include <algorithm>
+#include <stdexcept>
 #include <vector>
 
 #include <Eigen/Core>
@@ -265,6 +266,12 @@ bool FactorCostFunction::evaluateGeneral(double const* const* parameters, double
     if (!ambientFromTangent(f.manifold(i), b.kind, parameters[i], J_t, stride, nr, minus, jacobians[i])) return false;
   }
   return true;
+}
+
+ceres::CostFunction* newCostFunction(const std::shared_ptr<const Factor>& factor) {
+  if (!factor) throw std::invalid_argument("newCostFunction: null factor");
+  if (ceres::CostFunction* dedicated = factor->newDedicatedCostFunction()) return dedicated;
+  return new FactorCostFunction(factor);
 }
 
 ceres::LossFunction* lossFunctionFor(const Factor& factor) {

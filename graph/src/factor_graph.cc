@@ -103,7 +103,7 @@ SolveSummary FactorGraph::solve(Values& values, const SolverOptions& options) co
       }
       params.push_back(x);
     }
-    problem.AddResidualBlock(new FactorCostFunction(f), lossFunctionFor(*f), params);
+    problem.AddResidualBlock(newCostFunction(f), lossFunctionFor(*f), params);
   }
 
   ceres::Solver::Options so;

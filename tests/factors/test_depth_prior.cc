@@ -1,4 +1,5 @@
 // Tests of DepthPriorFactor (LiDAR-assigned depth as a prior on inverse depth).
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -8,6 +9,7 @@
 #include "autodiff_vision.h"
 #include "raillomer/factors/depth_prior.h"
 #include "raillomer/factors/visual_point.h"
+#include "raillomer/graph/ceres_adapter.h"
 #include "raillomer/graph/factor_graph.h"
 #include "raillomer/graph/jacobian_checker.h"
 #include "raillomer/graph/so3.h"
@@ -61,6 +63,42 @@ TEST_CASE("depth_prior: residual is rho - 1/depth, zero at the LiDAR depth", "[f
     double r_auto = 0.0;
     REQUIRE(raillomer::bench::DepthPriorAutoDiff(depth)(&rho, &r_auto));
     CHECK(std::abs(r - r_auto) < 1e-10);
+  }
+}
+
+TEST_CASE("depth_prior: the dedicated cost function gives what the generic adapter gives", "[factors]") {
+  // newCostFunction() hands Ceres the factor's SizedCostFunction<1, 1>; it must be the same
+  // whitened residual and ambient Jacobian as FactorCostFunction, for every kind of 1-D noise
+  // model and without one. Tolerance 1e-12 relative: w rho - w/d against w (rho - 1/d), one
+  // rounding apart.
+  std::mt19937_64 rng(33);
+  for (int k = 0; k < 200; ++k) {
+    const double depth = std::exp(uniform(rng, std::log(0.5), std::log(200.0)));
+    raillomer::NoiseModelPtr noise;
+    switch (k % 4) {
+      case 0: noise = nullptr; break;
+      case 1: noise = DepthPriorFactor::inverseDepthNoise(depth, uniform(rng, 0.01, 1.0)); break;
+      case 2: noise = raillomer::NoiseModel::diagonal(Eigen::VectorXd::Constant(1, uniform(rng, 1e-4, 0.1))); break;
+      default: noise = raillomer::NoiseModel::sqrtInformation(Eigen::MatrixXd::Constant(1, 1, uniform(rng, -50.0, 5e3)));
+    }
+    const auto f = std::make_shared<DepthPriorFactor>(L(0), depth, noise);
+    const std::unique_ptr<ceres::CostFunction> dedicated(raillomer::newCostFunction(f));
+    REQUIRE(dynamic_cast<raillomer::FactorCostFunction*>(dedicated.get()) == nullptr);
+    REQUIRE(dedicated->num_residuals() == 1);
+    REQUIRE(dedicated->parameter_block_sizes() == std::vector<int32_t>{1});
+    const raillomer::FactorCostFunction generic(f);
+    const double rho = uniform(rng, -0.5, 2.0);
+    const double* p[1] = {&rho};
+    double r_d = 0.0, r_g = 0.0, j_d = 0.0, j_g = 0.0;
+    double* jd[1] = {&j_d};
+    double* jg[1] = {&j_g};
+    REQUIRE(dedicated->Evaluate(p, &r_d, jd));
+    REQUIRE(generic.Evaluate(p, &r_g, jg));
+    CHECK(std::abs(r_d - r_g) <= 1e-12 * std::max(1.0, std::abs(r_g)) * (std::abs(j_g) + 1.0));
+    CHECK(std::abs(j_d - j_g) <= 1e-12 * std::abs(j_g));
+    double r_only = 0.0;
+    REQUIRE(dedicated->Evaluate(p, &r_only, nullptr));  // residual only
+    CHECK(r_only == r_d);
   }
 }
 

@@ -31,6 +31,12 @@ class DepthPriorFactor final : public Factor {
   std::string name() const override { return "depth_prior"; }
   bool evaluate(const double* const* parameters, double* residual, double** jacobians) const override;
 
+  // The residual is affine in one scalar block, so after whitening it is r = w rho - w / depth
+  // with dr/drho = w (w = the noise model's 1-D square-root information, 1 without one): a
+  // ceres::SizedCostFunction<1, 1> that does exactly that, two flops behind one virtual call,
+  // instead of the generic adapter (whose fixed per-call cost is four times the factor's).
+  ceres::CostFunction* newDedicatedCostFunction() const override;
+
   double depth() const { return depth_m_; }
   double inverseDepth() const { return inv_depth_; }
 

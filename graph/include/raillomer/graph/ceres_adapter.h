@@ -52,6 +52,10 @@ class FactorCostFunction final : public ceres::CostFunction {
   bool all_euclidean_ = true;  // then ambient == tangent and Jacobians pass straight through
 };
 
+// A new cost function for the factor: its dedicated one when it has one
+// (Factor::newDedicatedCostFunction), otherwise a FactorCostFunction. The caller owns it.
+ceres::CostFunction* newCostFunction(const std::shared_ptr<const Factor>& factor);
+
 // A new ceres::LossFunction for the factor's robust kernel, or nullptr when it has none.
 ceres::LossFunction* lossFunctionFor(const Factor& factor);
 

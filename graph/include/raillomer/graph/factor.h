@@ -15,6 +15,10 @@
 #include "raillomer/graph/noise_model.h"
 #include "raillomer/graph/robust_kernel.h"
 
+namespace ceres {
+class CostFunction;
+}
+
 namespace raillomer {
 
 class Factor {
@@ -50,6 +54,15 @@ class Factor {
   // Whitened residual and whitened tangent Jacobians (no robust kernel): evaluate() then the
   // noise model. Same argument conventions as evaluate().
   bool evaluateWhitened(const double* const* parameters, double* residual, double** jacobians) const;
+
+  // A Ceres cost function specialised for this factor, or nullptr (the default) to present it
+  // through the generic FactorCostFunction. When non-null it must give exactly what
+  // FactorCostFunction gives (whitened residual, AMBIENT Jacobians, no robust kernel), refer to
+  // nothing of *this after it returns, and be owned by the caller. Worth it only where the
+  // whole evaluation is a few flops and the adapter's fixed per-call cost (two indirect calls,
+  // scaling) would dominate; newCostFunction() in ceres_adapter.h is the one caller, and each
+  // override is tested equal to the adapter at random points.
+  virtual ceres::CostFunction* newDedicatedCostFunction() const { return nullptr; }
 
   // "gnss_position(x3) dim 3 noise diagonal(...) robust huber(1)".
   virtual void print(std::ostream& os) const;
