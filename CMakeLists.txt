@@ -54,6 +54,24 @@ target_link_libraries(raillomer_opencv INTERFACE ${OpenCV_LIBS})
 add_library(raillomer::opencv ALIAS raillomer_opencv)
 find_package(nanoflann REQUIRED)
 
+# Heap allocator of the executables. The window solve builds a fresh Ceres problem per LiDAR frame
+# (thousands of small allocations); glibc's malloc spent ~9 % of an OLIS run in malloc/free, and
+# gperftools' thread-caching allocator cuts the whole per-scan time by 15-20 %
+# (benchmarks/RESULTS.md, "OLIS speed"). Libraries do not link it: a user's program keeps its own.
+set(RAILLOMER_ALLOCATOR "tcmalloc" CACHE STRING "Allocator linked into the executables: tcmalloc | system")
+set_property(CACHE RAILLOMER_ALLOCATOR PROPERTY STRINGS tcmalloc system)
+add_library(raillomer_allocator INTERFACE)
+if(RAILLOMER_ALLOCATOR STREQUAL "tcmalloc")
+  find_library(RAILLOMER_TCMALLOC_LIBRARY NAMES tcmalloc_minimal)
+  if(NOT RAILLOMER_TCMALLOC_LIBRARY)
+    message(FATAL_ERROR "RAILLOMER_ALLOCATOR=tcmalloc needs libtcmalloc_minimal (Debian: libgoogle-perftools-dev), "
+                        "or configure with -DRAILLOMER_ALLOCATOR=system")
+  endif()
+  target_link_libraries(raillomer_allocator INTERFACE ${RAILLOMER_TCMALLOC_LIBRARY})
+elseif(NOT RAILLOMER_ALLOCATOR STREQUAL "system")
+  message(FATAL_ERROR "RAILLOMER_ALLOCATOR must be tcmalloc or system, got '${RAILLOMER_ALLOCATOR}'")
+endif()
+
 include(GNUInstallDirs)
 include(cmake/RaillomerHelpers.cmake)
 

@@ -11,7 +11,7 @@ CMAKE_ARGS ?=
 DEBIAN_PACKAGES := cmake g++ make ccache pkg-config \
   libeigen3-dev libceres-dev libsuitesparse-dev libyaml-cpp-dev catch2 libbenchmark-dev \
   libgeographiclib-dev gnuplot-nox \
-  libpcl-dev libopencv-dev libnanoflann-dev
+  libpcl-dev libopencv-dev libnanoflann-dev libgoogle-perftools-dev
 
 .PHONY: all deps configure build test demo bench clean
 

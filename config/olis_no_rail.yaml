@@ -17,7 +17,8 @@ window:
     max_solve_time_s: 1.0        # safety cap only: max_iterations bounds the solve; a tight wall-clock
                                  # cap (0.03 s) made results depend on the machine load (sim-ch-short:
                                  # ATE 0.078 % and 0.156 % for the same configuration and seed)
-    threads: 2                   # the machine's cores
+    threads: 1                   # ~130 tangent dims, ~900 residual blocks: waking a second thread per
+                                 # evaluation costs more than it saves (optimization 4.4 -> 2.5 ms/scan)
 
 imu_odometer:
   imu_noise_scale: 2.0           # x calibration densities: vibration of the car body on jointed rail

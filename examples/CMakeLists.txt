@@ -1,7 +1,7 @@
 # The `raillomer` command line: every examples/cli/*.cc is one sub-command (plus main.cc).
 file(GLOB RAILLOMER_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cc)
 add_executable(raillomer ${RAILLOMER_CLI_SOURCES})
-target_link_libraries(raillomer PRIVATE raillomer_warnings)
+target_link_libraries(raillomer PRIVATE raillomer_warnings raillomer_allocator)
 foreach(lib graph factors io eval sim frontends pipeline)
   if(TARGET raillomer_${lib})
     target_link_libraries(raillomer PRIVATE raillomer::${lib})
@@ -14,7 +14,7 @@ file(GLOB RAILLOMER_EXAMPLE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR
 foreach(src ${RAILLOMER_EXAMPLE_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE raillomer::graph raillomer::factors raillomer_warnings)
+  target_link_libraries(${name} PRIVATE raillomer::graph raillomer::factors raillomer_warnings raillomer_allocator)
 endforeach()
 foreach(src ${RAILLOMER_EXAMPLE_SOURCES})
   get_filename_component(name ${src} NAME_WE)
