@@ -145,6 +145,7 @@ lidar:
 rail:
   sigma_scale: 2.0               # x the detection's suggested sigma (suspension roll, irregularities)
   huber_scale: 3.0               # whitened residual beyond 3 sigma is down-weighted
+  extract_in_parallel: true      # on the second core, beside the feature extraction (same result)
   track_mountings:               # nominal T_track_l per rig (the simulator gives it directly)
     sim-hq-longitudinal: {translation_m: [3.4, 0.0, 1.7], rpy_deg: [0.0, 0.0, 0.0]}
     sim-ch-lateral: {translation_m: [0.8, 1.2, 1.9], rpy_deg: [0.0, 0.0, 0.0]}

@@ -106,10 +106,12 @@ std::string timingTable(const std::vector<OlisFrameTiming>& timing) {
       {"rail plane", [](const OlisFrameTiming& t) { return t.rail_ms; }},
       {"optimization", [](const OlisFrameTiming& t) { return t.optimization_ms; }},
       {"marginalization", [](const OlisFrameTiming& t) { return t.marginalization_ms; }},
-      {"total", [](const OlisFrameTiming& t) { return t.total_ms(); }},
+      {"total (wall)", [](const OlisFrameTiming& t) { return t.total_ms(); }},
   };
   std::ostringstream os;
   char line[160];
+  // The total is the frame's wall time: stages may overlap (the rail extraction can run beside
+  // the feature extraction, rail.extract_in_parallel), so it is not the sum of the rows.
   std::snprintf(line, sizeof line, "per-stage time per scan (ms, %zu scans)\n  %-16s %9s %9s %9s %9s\n",
                 timing.size(), "stage", "mean", "median", "p95", "max");
   os << line;

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <deque>
 #include <filesystem>
+#include <future>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -361,6 +362,19 @@ Olis::Impl::LidarResult Olis::Impl::frontEnd(const io::LidarFrame& f, const Eige
   stats.preprocessed_points += pre.stats.kept;
   timing->preprocessing_ms += msSince(t0);
 
+  // The rail extraction reads the same deskewed points as the feature extraction and shares
+  // nothing else with it (RailExtractor::extract is const): with extract_in_parallel it runs on
+  // a second thread meanwhile. std::async's future joins it even if the features throw.
+  std::future<rail::RailDetection> rail_job;
+  double rail_ms = 0.0;
+  auto extractRail = [&] {
+    const auto t_rail = Clock::now();
+    rail::RailDetection d = rail_extractor->extract(out.deskewed.points);
+    rail_ms = msSince(t_rail);
+    return d;
+  };
+  if (rail_extractor && config.rail.extract_in_parallel) rail_job = std::async(std::launch::async, extractRail);
+
   t0 = Clock::now();
   const lidar::FeatureSet fs = lidar::extractFeatures(out.deskewed, config.lidar.features, &feature_workspace);
   out.edges_l.reserve(fs.edges_l.size());
@@ -372,11 +386,10 @@ Olis::Impl::LidarResult Olis::Impl::frontEnd(const io::LidarFrame& f, const Eige
   timing->features_ms += msSince(t0);
 
   if (rail_extractor) {
-    t0 = Clock::now();
-    out.rail = rail_extractor->extract(out.deskewed.points);
+    out.rail = rail_job.valid() ? rail_job.get() : extractRail();
     out.has_rail = out.rail.found();
     if (out.has_rail) ++stats.rail_found;
-    timing->rail_ms += msSince(t0);
+    timing->rail_ms += rail_ms;
   }
   return out;
 }
@@ -443,6 +456,7 @@ bool Olis::Impl::initialize(const io::LidarFrame& f) {
   const double c0 = 1.0;
   // Deskew the first frame with the motion at its end (constant over 0.1 s: it is only the
   // first map keyframe).
+  const auto t_frame = Clock::now();
   OlisFrameTiming timing;
   timing.t = t1;
   const Eigen::Vector3d v_w0 = g.v_w;
@@ -487,6 +501,7 @@ bool Olis::Impl::initialize(const io::LidarFrame& f) {
   keyframeAndMap(k, lr);
   prev_rail_valid = lr.has_rail;
   prev_rail = lr.rail;
+  timing.wall_ms = msSince(t_frame);
   stats.timing.push_back(timing);
   next_progress_t = t1 + config.progress_interval_s;
   return true;
@@ -522,6 +537,7 @@ void Olis::Impl::keyframeAndMap(std::uint64_t k, const LidarResult& lr) {
 }
 
 void Olis::Impl::processFrame(const io::LidarFrame& f) {
+  const auto t_frame = Clock::now();
   OlisFrameTiming timing;
   const double t1 = f.t + f.duration_s;
   timing.t = t1;
@@ -701,6 +717,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
 
   // 6. Marginalization.
   marginalizeIfFull(&timing);
+  timing.wall_ms = msSince(t_frame);
   stats.timing.push_back(timing);
   progress(t1);
 }

@@ -284,6 +284,7 @@ OlisConfig loadOlisConfig(const std::string& path) {
     readRailExtractor(s.section("extractor"), &c.rail.extractor);
     c.rail.sigma_scale = s.number("sigma_scale", "a number >= 1", 1.0);
     c.rail.huber_scale = s.positive("huber_scale", "whitened residual");
+    c.rail.extract_in_parallel = s.boolean("extract_in_parallel");
     YamlSection m = s.section("track_mountings");
     for (const std::string& rig : m.keys()) c.rail.track_mountings[rig] = m.transform(rig);
     m.finish();

@@ -2,6 +2,7 @@
 // accelerate to 30 km/h on a straight jointed line over a grade change). The simulated messages
 // of the first kDataS seconds are generated once and replayed into the full configuration and
 // the two ablations (config/olis.yaml, olis_no_rail.yaml, olis_no_odom.yaml).
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -59,8 +60,7 @@ struct RunResult {
   raillomer::eval::AteResult ate;
 };
 
-RunResult run(const std::string& config_file) {
-  const OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/" + config_file);
+RunResult run(const OlisConfig& config) {
   const Recording& rec = recording();
   Olis olis(config, rec.rig);
   for (const auto& m : rec.messages) olis.process(m);
@@ -72,7 +72,38 @@ RunResult run(const std::string& config_file) {
   return r;
 }
 
+RunResult run(const std::string& config_file) {
+  return run(raillomer::pipeline::loadOlisConfig(kConfigDir + "/" + config_file));
+}
+
 }  // namespace
+
+TEST_CASE("OLIS gives the same result with the rail extraction beside the features or after them",
+          "[pipeline][olis]") {
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  REQUIRE(config.rail.extract_in_parallel);  // the shipped setting
+  const RunResult parallel = run(config);
+  config.rail.extract_in_parallel = false;
+  const RunResult sequential = run(config);
+  REQUIRE(parallel.states.size() == sequential.states.size());
+  REQUIRE(parallel.states.size() > 50);
+  CHECK(parallel.stats.rail_found == sequential.stats.rail_found);
+  CHECK(parallel.stats.rail_factors == sequential.stats.rail_factors);
+  CHECK(parallel.stats.rail_found > parallel.states.size() / 2);
+  for (std::size_t i = 0; i < parallel.states.size(); ++i) {
+    // Bit-identical: the same computations on the same inputs, only on another thread.
+    REQUIRE(parallel.states[i].T_w_b.matrix() == sequential.states[i].T_w_b.matrix());
+    REQUIRE(parallel.states[i].v_w == sequential.states[i].v_w);
+  }
+  // The total is the frame's wall time: never below its longest stage; in the sequential run the
+  // stages are timed one after another inside it, so it covers their sum (1 % for the clock reads).
+  REQUIRE(parallel.stats.timing.size() == sequential.stats.timing.size());
+  for (const auto& t : parallel.stats.timing) {
+    REQUIRE(t.wall_ms > 0.0);
+    CHECK(t.wall_ms >= std::max({t.preprocessing_ms, t.features_ms, t.matching_ms, t.optimization_ms}));
+  }
+  for (const auto& t : sequential.stats.timing) CHECK(t.wall_ms >= 0.99 * t.stage_sum_ms());
+}
 
 TEST_CASE("OLIS on a short simulated run tracks the ground truth and the ablations remove their part",
           "[pipeline][olis]") {

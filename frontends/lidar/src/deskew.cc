@@ -107,6 +107,9 @@ Eigen::Quaterniond MotionModel::slerpKnots(std::size_t k, double alpha) const {
   if (std::abs(d) >= one) {
     scale0 = 1.0 - alpha;
     scale1 = alpha;
+  } else if (knot_theta_[k] < kNlerpMaxTheta) {
+    const double sign = d < 0.0 ? -1.0 : 1.0;
+    return Eigen::Quaterniond(((1.0 - alpha) * knot_q_[k - 1].coeffs() + (sign * alpha) * knot_q_[k].coeffs()).normalized());
   } else {
     const double theta = knot_theta_[k], sin_theta = knot_sin_theta_[k];
     scale0 = std::sin((1.0 - alpha) * theta) / sin_theta;

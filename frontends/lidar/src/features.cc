@@ -1,6 +1,7 @@
 #include "raillomer/lidar/features.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -33,10 +34,12 @@ void requireAtLeast(int v, int lo, const std::string& source, const std::string&
 
 Eigen::Vector3f pointOf(const io::LidarPoint& p) { return Eigen::Vector3f(p.x, p.y, p.z); }
 
-double beamAngle(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
-  // atan2(|a x b|, a.b): accurate for the tiny angles between consecutive beams.
-  return std::atan2(double(a.cross(b).norm()), double(a.dot(b)));
-}
+// Chord |u - v| between unit beam directions: 2 sin(angle / 2), monotonic in the angle, so a
+// threshold or a median on chords equals one on angles (converted once). Accurate for the tiny
+// angles between consecutive beams (the difference of unit vectors in double), with no atan2
+// per point pair.
+double chordToAngle(double chord) { return 2.0 * std::asin(std::min(1.0, 0.5 * chord)); }
+double angleToChord(double angle) { return 2.0 * std::sin(0.5 * std::min(angle, kPi)); }
 
 // Runs f(begin, end, chunk) over [0, n) cut into `threads` contiguous chunks, chunk 0 on the
 // calling thread and the others on threads started here (joined before returning). f must not
@@ -69,7 +72,8 @@ struct FeatureWorkspace::Buffers {
   // sequenceScores
   std::vector<double> r;
   std::vector<Eigen::Vector3d> dir;
-  std::vector<double> step;          // beam angle from point i to i + 1 (where the slots are adjacent)
+  std::vector<std::array<double, 12>> moment;  // window-fit moments per point (sequenceScores)
+  std::vector<double> step;          // beam chord from point i to i + 1 (where the slots are adjacent)
   std::vector<std::uint8_t> pair;    // kPair* bits of (i, i + 1)
   std::vector<std::uint8_t> flag;    // kLinked / kOccluded / kDepthEdge of point i
   std::vector<double> steps;
@@ -78,7 +82,8 @@ struct FeatureWorkspace::Buffers {
   std::vector<float> rough;
   std::vector<char> edge_ok;
   // selectPerRegion
-  std::vector<float> az, el;
+  std::vector<float> az, el;            // per point: tan(azimuth) (or azimuth), tan(elevation)
+  std::vector<float> az_edges, el_edges;  // FoV slice edges in the same coordinates
   std::vector<char> taken;
   std::vector<std::vector<std::uint32_t>> cell;
   std::vector<Eigen::Vector3f> edges, planes;
@@ -102,20 +107,29 @@ void selectPerRegion(const std::vector<Eigen::Vector3f>& pts, const std::vector<
                      std::vector<Eigen::Vector3f>* planes) {
   const std::size_t n = pts.size();
   if (n == 0) return;
-  std::vector<float>& az = buf->az;
-  std::vector<float>& el = buf->el;
+  // Cells are equal slices of azimuth atan2(y, x) and elevation atan2(z, |xy|) between their
+  // extremes over the frame. Both angles are monotonic in the ratios y / x (for x > 0) and
+  // z / |xy|, so the cell of a point is found by comparing its ratios with the tangents of the
+  // slice edges: two transcendental calls per slice edge instead of two per point. A frame with
+  // points at x <= 0 (beyond +-90 deg of azimuth, not a forward Livox-type field of view) takes
+  // the angles themselves.
+  std::vector<float>& az = buf->az;  // tan(azimuth) or azimuth
+  std::vector<float>& el = buf->el;  // tan(elevation)
   az.resize(n);
   el.resize(n);
   struct Bounds {
-    float az_lo = 1e9f, az_hi = -1e9f, el_lo = 1e9f, el_hi = -1e9f;
+    float az_lo = std::numeric_limits<float>::infinity(), az_hi = -std::numeric_limits<float>::infinity();
+    float el_lo = std::numeric_limits<float>::infinity(), el_hi = -std::numeric_limits<float>::infinity();
+    bool behind = false;
   };
   Bounds chunk_bounds[kMaxThreads];
   forChunks(n, config.threads, [&](std::size_t lo, std::size_t hi, std::size_t c) {
     Bounds bd;
     for (std::size_t i = lo; i < hi; ++i) {
       const Eigen::Vector3f& p = pts[i];
-      az[i] = std::atan2(p.y(), p.x());
-      el[i] = std::atan2(p.z(), std::hypot(p.x(), p.y()));
+      bd.behind |= !(p.x() > 0.f);
+      az[i] = p.y() / p.x();
+      el[i] = p.z() / std::sqrt(p.x() * p.x() + p.y() * p.y());
       bd.az_lo = std::min(bd.az_lo, az[i]);
       bd.az_hi = std::max(bd.az_hi, az[i]);
       bd.el_lo = std::min(bd.el_lo, el[i]);
@@ -124,23 +138,51 @@ void selectPerRegion(const std::vector<Eigen::Vector3f>& pts, const std::vector<
     chunk_bounds[c] = bd;
   });
   // min / max are exact: the bounds do not depend on the chunking.
-  float az_lo = 1e9f, az_hi = -1e9f, el_lo = 1e9f, el_hi = -1e9f;
+  Bounds all;
   for (int c = 0; c < std::max(1, config.threads); ++c) {
-    az_lo = std::min(az_lo, chunk_bounds[c].az_lo);
-    az_hi = std::max(az_hi, chunk_bounds[c].az_hi);
-    el_lo = std::min(el_lo, chunk_bounds[c].el_lo);
-    el_hi = std::max(el_hi, chunk_bounds[c].el_hi);
+    all.behind |= chunk_bounds[c].behind;
+    all.az_lo = std::min(all.az_lo, chunk_bounds[c].az_lo);
+    all.az_hi = std::max(all.az_hi, chunk_bounds[c].az_hi);
+    all.el_lo = std::min(all.el_lo, chunk_bounds[c].el_lo);
+    all.el_hi = std::max(all.el_hi, chunk_bounds[c].el_hi);
+  }
+  if (all.behind) {  // the azimuth itself (a points at x <= 0 has no finite tangent)
+    all.az_lo = std::numeric_limits<float>::infinity();
+    all.az_hi = -std::numeric_limits<float>::infinity();
+    for (std::size_t i = 0; i < n; ++i) {
+      az[i] = std::atan2(pts[i].y(), pts[i].x());
+      all.az_lo = std::min(all.az_lo, az[i]);
+      all.az_hi = std::max(all.az_hi, az[i]);
+    }
   }
   const int na = config.region_azimuth_bins, ne = config.region_elevation_bins;
-  const float daz = std::max(az_hi - az_lo, 1e-6f) / float(na);
-  const float del = std::max(el_hi - el_lo, 1e-6f) / float(ne);
+  // Upper edges of slices 0 .. count - 2 in the stored coordinate (tangent, or angle).
+  auto sliceEdges = [](double lo_angle, double hi_angle, int count, bool tangent, std::vector<float>* edges) {
+    const double width = std::max(hi_angle - lo_angle, 1e-6) / double(count);
+    edges->clear();
+    for (int k = 1; k < count; ++k) {
+      const double a = lo_angle + width * double(k);
+      edges->push_back(float(tangent ? std::tan(a) : a));
+    }
+  };
+  std::vector<float>& az_edges = buf->az_edges;
+  std::vector<float>& el_edges = buf->el_edges;
+  const double az_lo = all.behind ? double(all.az_lo) : std::atan(double(all.az_lo));
+  const double az_hi = all.behind ? double(all.az_hi) : std::atan(double(all.az_hi));
+  sliceEdges(az_lo, az_hi, na, !all.behind, &az_edges);
+  sliceEdges(std::atan(double(all.el_lo)), std::atan(double(all.el_hi)), ne, true, &el_edges);
+  auto sliceOf = [](float v, const std::vector<float>& edges) {
+    int k = 0;
+    while (k < int(edges.size()) && v >= edges[std::size_t(k)]) ++k;
+    return k;
+  };
   std::vector<std::vector<std::uint32_t>>& cell = buf->cell;
   cell.resize(std::size_t(na) * std::size_t(ne));
   for (std::vector<std::uint32_t>& c : cell) c.clear();
   for (std::size_t i = 0; i < n; ++i) {
     if (score[i] < 0.f) continue;
-    const int ia = std::min(na - 1, int((az[i] - az_lo) / daz));
-    const int ie = std::min(ne - 1, int((el[i] - el_lo) / del));
+    const int ia = sliceOf(az[i], az_edges);
+    const int ie = sliceOf(el[i], el_edges);
     cell[std::size_t(ie) * std::size_t(na) + std::size_t(ia)].push_back(std::uint32_t(i));
     if (score[i] > edge_min && edge_ok[i]) ++out->stats.edge_candidates;
     if (score[i] < plane_max) ++out->stats.plane_candidates;
@@ -249,11 +291,21 @@ void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* 
   step.resize(n);
   pair.resize(n);
   const double max_angle = config.max_neighbour_angle_deg * kPi / 180.0;
+  const double max_chord = angleToChord(max_angle);
   // Per point and per pair (i, i + 1), independent: in parallel.
+  // Per point: range, direction and the moments of the window fit, with d = dir, w = r^4:
+  // [w dx dx, w dy dx, w dz dx, w dy dy, w dz dy, w dz dz, r^3 d, r^2 d].
+  std::vector<std::array<double, 12>>& moment = buf->moment;
+  moment.resize(n);
   forChunks(n, threads, [&](std::size_t lo, std::size_t hi, std::size_t) {
     for (std::size_t i = lo; i < hi; ++i) {
       r[i] = double(p[i].norm());
       dir[i] = r[i] > 0 ? Eigen::Vector3d(p[i].cast<double>() / r[i]) : Eigen::Vector3d::UnitX();
+      const Eigen::Vector3d& d = dir[i];
+      const double r2 = r[i] * r[i], r3 = r2 * r[i], w = r2 * r2;
+      const double w0 = w * d.x(), w1 = w * d.y(), w2 = w * d.z();
+      moment[i] = {w0 * d.x(), w1 * d.x(), w2 * d.x(), w1 * d.y(), w2 * d.y(), w2 * d.z(),
+                   r3 * d.x(), r3 * d.y(), r3 * d.z(), r2 * d.x(), r2 * d.y(), r2 * d.z()};
     }
   });
   forChunks(n - 1, threads, [&](std::size_t lo, std::size_t hi, std::size_t) {
@@ -262,8 +314,8 @@ void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* 
       std::uint8_t bits = 0;
       if (slot_ok) {
         bits |= kPairSlotOk;
-        step[i] = beamAngle(p[i], p[i + 1]);  // only needed between adjacent slots
-        if (step[i] <= max_angle) bits |= kPairAngleOk;
+        step[i] = (dir[i] - dir[i + 1]).norm();  // only needed between adjacent slots
+        if (step[i] <= max_chord) bits |= kPairAngleOk;
       }
       if (std::fabs(r[i] - r[i + 1]) > config.range_jump_ratio * std::min(r[i], r[i + 1])) bits |= kPairJump;
       pair[i] = bits;
@@ -300,7 +352,7 @@ void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* 
   if (!steps.empty()) {
     auto mid = steps.begin() + std::ptrdiff_t(steps.size() / 2);
     std::nth_element(steps.begin(), mid, steps.end());
-    step_ref = *mid;
+    step_ref = chordToAngle(*mid);
   }
   std::vector<std::uint32_t>& seg_begin = buf->seg_begin;  // [begin, end] inclusive
   std::vector<std::uint32_t>& seg_end = buf->seg_end;
@@ -368,32 +420,26 @@ void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* 
       }
       kl[i] = std::uint8_t(a);
       kr[i] = std::uint8_t(b);
-      // One plane 1/r = a.d, weighted so that residuals are ranges: w = (r_j / r_i)^4.
-      // Only the lower triangle of A is formed: LDLT reads no other.
-      double a00 = 0, a10 = 0, a20 = 0, a11 = 0, a21 = 0, a22 = 0;
-      Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+      // One plane 1/r = a.d, weighted so that residuals are ranges: w_j = r_j^4 (the fit is the
+      // same for any common scale of the weights). The window sums the per-point moments
+      // (pointMoments): 9 additions per neighbour. Only the lower triangle of A is formed:
+      // LDLT reads no other.
+      double acc[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
       for (std::size_t j = i - a; j <= i + b; ++j) {
-        const double q = r[j] / r[i];
-        const double w = q * q * q * q;
-        const Eigen::Vector3d& d = dir[j];
-        const double w0 = w * d.x(), w1 = w * d.y(), w2 = w * d.z();
-        a00 += w0 * d.x();
-        a10 += w1 * d.x();
-        a20 += w2 * d.x();
-        a11 += w1 * d.y();
-        a21 += w2 * d.y();
-        a22 += w2 * d.z();
-        rhs += (w / r[j]) * d;
+        const double* m = moment[j].data();
+        for (int c = 0; c < 9; ++c) acc[c] += m[c];
       }
       Eigen::Matrix3d A;
-      A << a00, a10, a20, a10, a11, a21, a20, a21, a22;
+      A << acc[0], acc[1], acc[2], acc[1], acc[3], acc[4], acc[2], acc[4], acc[5];
+      const Eigen::Vector3d rhs(acc[6], acc[7], acc[8]);
       // A straight beam path leaves A rank 2 (directions on one great circle); a tiny ridge keeps
       // the solve defined without changing the residual.
       A.diagonal().array() += 1e-12 * A.trace();
       const Eigen::Vector3d plane = A.ldlt().solve(rhs);
       double sse = 0.0;
       for (std::size_t j = i - a; j <= i + b; ++j) {
-        const double e = r[j] - r[j] * r[j] * plane.dot(dir[j]);
+        const double* m = moment[j].data();  // r_j - r_j^2 plane.d_j
+        const double e = r[j] - (plane.x() * m[9] + plane.y() * m[10] + plane.z() * m[11]);
         sse += e * e;
       }
       rough[i] = float(std::sqrt(sse / double(a + b + 1)));

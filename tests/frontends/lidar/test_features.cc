@@ -222,3 +222,31 @@ TEST_CASE("a reused workspace, two threads or shuffled input order give the same
   CHECK_THROWS_AS(extractFeatures(pre, bad), ConfigError);
   CHECK_THROWS_AS(bad.validate(), ConfigError);
 }
+
+TEST_CASE("a field of view reaching behind the sensor (x <= 0) gives the same features, turned", "[lidar][features]") {
+  // The FoV cells are found from tangent ratios when every point is ahead (x > 0), from the angles
+  // themselves otherwise. Turning the box-room scan by +90 deg about z (exact in float: (x, y) ->
+  // (-y, x)) puts half of it behind; ranges, beam angles and elevations are unchanged and the
+  // azimuths shift by 90 deg, so the cells, and hence the features turned back, must be the same.
+  const PreprocessedFrame ahead = scanOf(lt::boxRoom(), 0.02);
+  PreprocessedFrame turned = ahead;
+  std::size_t behind = 0;
+  for (auto& p : turned.points) {
+    const float x = p.x, y = p.y;
+    p.x = -y;
+    p.y = x;
+    behind += !(p.x > 0.f);
+  }
+  REQUIRE(behind > turned.points.size() / 4);
+  const FeatureConfig cfg = lt::featureConfig();
+  const FeatureSet a = extractFeatures(ahead, cfg);
+  const FeatureSet t = extractFeatures(turned, cfg);
+  REQUIRE(a.planes_l.size() > 100);
+  REQUIRE(a.edges_l.size() > 10);
+  REQUIRE(t.planes_l.size() == a.planes_l.size());
+  REQUIRE(t.edges_l.size() == a.edges_l.size());
+  auto back = [](const Eigen::Vector3f& p) { return Eigen::Vector3f(p.y(), -p.x(), p.z()); };
+  // The voxel centroids are sums in the same order: equal to float rounding of the turned sums.
+  for (std::size_t i = 0; i < a.planes_l.size(); ++i) CHECK((back(t.planes_l[i]) - a.planes_l[i]).norm() < 1e-5f);
+  for (std::size_t i = 0; i < a.edges_l.size(); ++i) CHECK((back(t.edges_l[i]) - a.edges_l[i]).norm() < 1e-5f);
+}

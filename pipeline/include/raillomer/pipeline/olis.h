@@ -85,7 +85,11 @@ struct OlisFrameTiming {
   double rail_ms = 0.0;
   double optimization_ms = 0.0;
   double marginalization_ms = 0.0;
-  double total_ms() const {
+  // Wall time of the whole frame. With rail.extract_in_parallel the rail extraction runs on a
+  // second thread beside the feature extraction, so the stages overlap and their sum exceeds this.
+  double wall_ms = 0.0;
+  double total_ms() const { return wall_ms; }
+  double stage_sum_ms() const {
     return preprocessing_ms + features_ms + matching_ms + rail_ms + optimization_ms + marginalization_ms;
   }
 };

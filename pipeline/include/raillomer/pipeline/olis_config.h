@@ -99,6 +99,9 @@ struct OlisRailConfig {
   double sigma_scale = 1.0;
   // Robust kernel scale on the whitened residual (Huber, dimensionless).
   double huber_scale = 3.0;
+  // Extract the rails on a second thread while the features are extracted (both read the same
+  // deskewed frame; results are identical either way).
+  bool extract_in_parallel = true;
 };
 
 struct OlisConfig {

@@ -75,9 +75,14 @@ class MotionModel {
 
  private:
   Eigen::Isometry3d T_b0_b(double t) const;
-  // knot_q_[k - 1].slerp(alpha, knot_q_[k]) with the interval's angle cached: bit-identical to
-  // Eigen's slerp (same formula and operations), without its per-call acos.
+  // knot_q_[k - 1].slerp(alpha, knot_q_[k]) with the interval's angle cached (Eigen's formula,
+  // without its per-call acos), or, when the interval turns by less than kNlerpMaxTheta, the
+  // normalized lerp: no sin per point. Between knots at the IMU rate (2.5 ms) the body turns by
+  // ~1e-3 rad; nlerp departs from slerp by at most 0.016 theta^3 in quaternion angle (theta =
+  // half the turn; maximum over alpha, computed), a rotation error of 3.2e-8 rad at the 0.01
+  // threshold (8e-6 m at 260 m, below float rounding there, 3e-5 m) and ~1e-11 rad at a typical knot.
   Eigen::Quaterniond slerpKnots(std::size_t k, double alpha) const;
+  static constexpr double kNlerpMaxTheta = 0.01;
   double t_begin_ = 0.0, t_end_ = 0.0, t_ref_ = 0.0;
   bool rotation_only_ = false;
   std::vector<double> knot_t_;
