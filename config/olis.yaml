@@ -86,7 +86,8 @@ lidar:
     min_half_window: 3
     max_half_window: 15
     interleaved_lines: 6         # lasers fired in turn (Horizon, simulator)
-    slot_rate_hz: 240000         # point slot from its time (missed slots are dropped)
+    slot_rate_hz: 240000         # point slot from its time (missed slots are dropped); used only when the
+                                 # data's calibration.yaml does not state lidar.slot_rate_hz (the sensor's)
     max_slot_gap: 1
     max_neighbour_angle_deg: 1.0
     range_jump_ratio: 0.1
@@ -148,6 +149,7 @@ rail:
   extract_in_parallel: true      # on the second core, beside the feature extraction (same result)
   track_mountings:               # nominal T_track_l per rig (the simulator gives it directly)
     sim-hq-longitudinal: {translation_m: [3.4, 0.0, 1.7], rpy_deg: [0.0, 0.0, 0.0]}
+    sim-hq-longitudinal-dense: {translation_m: [3.4, 0.0, 1.7], rpy_deg: [0.0, 0.0, 0.0]}
     sim-ch-lateral: {translation_m: [0.8, 1.2, 1.9], rpy_deg: [0.0, 0.0, 0.0]}
   extractor:                     # rail/rail_extractor.h (values and reasons there)
     rail_head_distance_m: 1.5

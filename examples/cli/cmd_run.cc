@@ -278,9 +278,11 @@ int runRun(int argc, char** argv) {
     summary << buf;
     const double n = static_cast<double>(std::max<std::size_t>(st.states, 1));
     std::snprintf(buf, sizeof buf,
-                  "  points/frame %.0f in, %.0f kept; features/frame %.0f edges, %.0f planes; LiDAR factors/frame %.0f\n",
-                  st.input_points / n, st.preprocessed_points / n, st.edge_features / n, st.plane_features / n,
-                  st.lidar_factors / n);
+                  "  points/frame %.0f in, %.0f kept (slot rate %.0f /s from the %s); features/frame %.0f edges, "
+                  "%.0f planes; LiDAR factors/frame %.0f\n",
+                  st.input_points / n, st.preprocessed_points / n, st.lidar_slot_rate_hz,
+                  st.slot_rate_from_calibration ? "calibration" : "config", st.edge_features / n,
+                  st.plane_features / n, st.lidar_factors / n);
     summary << buf;
     std::snprintf(buf, sizeof buf,
                   "  registration ok %zu, failed %zu, rejected by the gate %zu; degenerate frames %zu; rail plane found %zu/%zu (%.1f %%), "

@@ -117,6 +117,9 @@ class MapReader {
 
   MapReader sub(const std::string& key) { return MapReader(file_, get(key), full(key)); }
 
+  // For the few optional keys (docs/DATASET.md says which).
+  bool has(const std::string& key) const { return bool(node_[key]); }
+
   Eigen::Isometry3d pose(const std::string& key) {
     MapReader m = sub(key);
     const auto t = m.numbers("translation_m", 3);
@@ -166,6 +169,9 @@ void writeCalibrationYaml(const std::string& path, const Calibration& c) {
   requireFinite(c.p_b_ant.sum(), "p_b_ant");
   requireFinite(c.T_b_o.matrix().sum(), "T_b_o");
   requireFinite(c.T_b_l.matrix().sum(), "T_b_l");
+  if (!(std::isfinite(c.lidar_slot_rate_hz) && c.lidar_slot_rate_hz >= 0.0))
+    throw DataError(path, 0, "lidar_slot_rate_hz must be finite and >= 0 (0 = not stated), got " +
+                                 formatDouble(c.lidar_slot_rate_hz));
   requireFinite(c.T_b_c.matrix().sum(), "T_b_c");
   std::ostringstream s;
   s << "# RailLoMer sensor rig (docs/DATASET.md). Units are in the key names.\n"
@@ -189,7 +195,9 @@ void writeCalibrationYaml(const std::string& path, const Calibration& c) {
     << "  latency_s: " << formatDouble(c.gnss_latency_s) << "\n"
     << "  p_b_ant_m: " << vec(c.p_b_ant) << "\n"
     << "lidar:\n"
-    << "  T_b_l:\n" << pose(c.T_b_l, "    ")
+    << "  T_b_l:\n" << pose(c.T_b_l, "    ");
+  if (c.lidar_slot_rate_hz > 0.0) s << "  slot_rate_hz: " << formatDouble(c.lidar_slot_rate_hz) << "\n";
+  s
     << "camera:\n"
     << "  T_b_c:\n" << pose(c.T_b_c, "    ")
     << "origin:  # WGS84 origin of the local ENU frame W\n"
@@ -254,6 +262,7 @@ Calibration readCalibrationYaml(const std::string& path) {
   {
     MapReader m = r.sub("lidar");
     c.T_b_l = m.pose("T_b_l");
+    if (m.has("slot_rate_hz")) c.lidar_slot_rate_hz = m.number("slot_rate_hz", kTiny, kInf, positive);
     m.finish();
   }
   {

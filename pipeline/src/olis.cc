@@ -159,6 +159,10 @@ Olis::Impl::Impl(const OlisConfig& c, const OlisRig& r)
   const io::Calibration& cal = rig.calibration;
   T_b_l = cal.T_b_l;
   T_b_o = cal.T_b_o;
+  // The slot rate is the sensor's: the data's calibration, when it states it, over the config.
+  if (cal.lidar_slot_rate_hz > 0.0) config.lidar.features.slot_rate_hz = cal.lidar_slot_rate_hz;
+  stats.lidar_slot_rate_hz = config.lidar.features.slot_rate_hz;
+  stats.slot_rate_from_calibration = cal.lidar_slot_rate_hz > 0.0;
   if (odo && c.nonholonomic_at_track_origin) {
     if (!rig.T_track_l)
       throw std::invalid_argument("Olis: imu_odometer.nonholonomic_at_track_origin is on but the rig '" + cal.rig_name +

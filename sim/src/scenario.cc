@@ -471,6 +471,7 @@ io::Calibration Scenario::calibration() const {
   c.p_b_ant = rig.p_b_ant;
   c.gnss_latency_s = gnss_timing.clock_offset_s - imu_timing.clock_offset_s;
   c.T_b_l = rig.T_b_l;
+  c.lidar_slot_rate_hz = rig.lidar.points_per_second;
   c.T_b_c = rig.T_b_c;
   c.origin_lat_deg = origin.lat_deg;
   c.origin_lon_deg = origin.lon_deg;

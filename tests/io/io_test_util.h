@@ -83,6 +83,7 @@ inline io::Calibration randomCalibration(std::mt19937_64& rng) {
   c.origin_lat_deg = 180 * (u(rng) - 0.5);
   c.origin_lon_deg = 360 * (u(rng) - 0.5);
   c.origin_height_m = 1000 * u(rng);
+  c.lidar_slot_rate_hz = 1e5 + 4e5 * u(rng);
   return c;
 }
 

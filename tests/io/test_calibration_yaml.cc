@@ -51,8 +51,28 @@ TEST_CASE("calibration yaml round trip keeps every field", "[io]") {
   CHECK(r.gnss_latency_s == c.gnss_latency_s);
   CHECK(r.p_b_ant == c.p_b_ant);
   CHECK(r.origin_height_m == c.origin_height_m);
+  CHECK(r.lidar_slot_rate_hz == c.lidar_slot_rate_hz);
   // Rotation through a 17-digit quaternion: entries agree to about 1e-16; 1e-15 is the bound.
   CHECK((r.T_b_c.matrix() - c.T_b_c.matrix()).cwiseAbs().maxCoeff() <= 1e-15);
+}
+
+TEST_CASE("the LiDAR slot rate is optional in calibration.yaml and checked when present", "[io]") {
+  test::ScratchDir dir("calib_slot_rate");
+  std::mt19937_64 rng(18);
+  io::Calibration c = test::randomCalibration(rng);
+  c.lidar_slot_rate_hz = 0.0;  // not stated: no key written, 0 read back
+  io::writeCalibrationYaml(dir.file("c.yaml"), c);
+  for (const auto& line : test::readLines(dir.file("c.yaml"))) REQUIRE(line.find("slot_rate_hz") == std::string::npos);
+  CHECK(io::readCalibrationYaml(dir.file("c.yaml")).lidar_slot_rate_hz == 0.0);
+  c.lidar_slot_rate_hz = -1.0;
+  CHECK_THROWS_AS(io::writeCalibrationYaml(dir.file("c.yaml"), c), io::DataError);
+  std::size_t line = 0;
+  const auto e = errorAfterEdit(dir, [&](auto& lines) {
+    line = find(lines, "slot_rate_hz");
+    lines[line] = "  slot_rate_hz: 0";
+  });
+  CHECK(e.line() == static_cast<long>(line) + 1);
+  CHECK(contains(e, "lidar.slot_rate_hz"));
 }
 
 TEST_CASE("an unknown calibration key is named with its line", "[io]") {

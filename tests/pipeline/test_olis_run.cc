@@ -140,3 +140,20 @@ TEST_CASE("OLIS on a short simulated run tracks the ground truth and the ablatio
   CHECK(no_odom.stats.rail_factors > 0);
   CHECK(no_odom.ate.translation_m.rmse < 0.2);  // IMU + LiDAR only: looser (feature-poor open line)
 }
+
+TEST_CASE("OLIS takes the LiDAR slot rate from the calibration when it states one, else from the config",
+          "[pipeline][olis]") {
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  config.lidar.features.slot_rate_hz = 123456.0;  // differs from the simulated sensor's 240,000
+  raillomer::pipeline::OlisRig rig = recording().rig;
+  REQUIRE(rig.calibration.lidar_slot_rate_hz == 240000.0);  // the simulator writes its rate
+  {
+    const Olis olis(config, rig);
+    CHECK(olis.stats().slot_rate_from_calibration);
+    CHECK(olis.stats().lidar_slot_rate_hz == 240000.0);
+  }
+  rig.calibration.lidar_slot_rate_hz = 0.0;  // a dataset whose calibration does not say
+  const Olis olis(config, rig);
+  CHECK_FALSE(olis.stats().slot_rate_from_calibration);
+  CHECK(olis.stats().lidar_slot_rate_hz == 123456.0);
+}

@@ -29,6 +29,9 @@ struct Calibration {
   Eigen::Vector3d p_b_ant = Eigen::Vector3d::Zero();        // antenna phase centre in B, m
   double gnss_latency_s = 0.0;      // fix time minus true epoch, s
   Eigen::Isometry3d T_b_l = Eigen::Isometry3d::Identity();   // LiDAR (part 2)
+  // Point slots per second of the LiDAR's firing schedule (returns and misses), from which a
+  // point's slot is recovered from its time; 0 = not stated (optional key lidar.slot_rate_hz).
+  double lidar_slot_rate_hz = 0.0;
   Eigen::Isometry3d T_b_c = Eigen::Isometry3d::Identity();   // camera (part 2)
   // Local ENU origin (WGS84), the W frame of this dataset.
   double origin_lat_deg = 0.0;

@@ -117,6 +117,10 @@ struct OlisStats {
   std::size_t slip_frames = 0;    // frames whose odometer speed was flagged (wheel_slip.h)
   std::size_t slip_episodes = 0;  // slip / slide episodes detected
   std::size_t input_points = 0, preprocessed_points = 0, edge_features = 0, plane_features = 0;
+  // LiDAR point-slot rate the feature extraction uses: the calibration's lidar.slot_rate_hz when
+  // it states one, else the configuration's lidar.features.slot_rate_hz.
+  double lidar_slot_rate_hz = 0.0;
+  bool slot_rate_from_calibration = false;
   std::optional<GravityInitResult> init;
   std::vector<OlisFrameTiming> timing;  // one per processed frame
 };
