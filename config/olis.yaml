@@ -134,7 +134,11 @@ lidar:
   window_factors: points         # points: edge/plane factors in the window (registration prior when
                                  # degenerate) | registration_prior: one pose prior per frame
   registration_information_scale: 0.1  # the registration's J^T J assumes independent points: scaled down
-  max_correction_m: 0.1          # registration gate vs the IMU/odometer prediction (good to cm per frame)
+  max_correction_m: 0.3          # registration gate vs the IMU/odometer prediction. Over 0.1 s the prediction
+                                 # is good to cm once the odometer scale has converged, but not before: a 5 %
+                                 # scale error is 0.1 m per frame at 76 km/h, and a 0.1 m gate then locked the
+                                 # LiDAR out for good (sim-hq-long diverged); 0.3 m admits the corrections
+                                 # that fix it (0.1 / 0.2 / 0.3 m: RESULTS, OLIS)
   max_correction_deg: 0.5
   max_edge_factors: 40           # LiDAR factors per frame kept in the window (evenly subsampled)
   max_plane_factors: 120
