@@ -159,6 +159,8 @@ int runEvaluate(int argc, char** argv) {
     std::printf("ground-truth path length: %.3f m\n\n", ate.distance_m.back());
     std::printf("  %-26s %12s %12s %12s %12s\n", "metric", "rmse", "mean", "median", "max");
     row("ATE translation [m]", ate.translation_m);
+    row("  vertical (GT z) [m]", ate.vertical_m);
+    row("  horizontal [m]", ate.horizontal_m);
     row("ATE rotation [deg]", ate.rotation_deg);
     if (rpe_delta > 0) {
       if (!rpe_given && ate.distance_m.back() < rpe_delta) {

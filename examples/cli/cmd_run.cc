@@ -323,6 +323,12 @@ int runRun(int argc, char** argv) {
         std::snprintf(buf, sizeof buf, "  %-16s %10.4f %10.4f %10.4f %10.4f\n", "translation [m]",
                       ate.translation_m.rmse, ate.translation_m.mean, ate.translation_m.median, ate.translation_m.max);
         a << buf;
+        std::snprintf(buf, sizeof buf, "  %-16s %10.4f %10.4f %10.4f %10.4f\n", "  vertical [m]", ate.vertical_m.rmse,
+                      ate.vertical_m.mean, ate.vertical_m.median, ate.vertical_m.max);
+        a << buf;
+        std::snprintf(buf, sizeof buf, "  %-16s %10.4f %10.4f %10.4f %10.4f\n", "  horizontal [m]",
+                      ate.horizontal_m.rmse, ate.horizontal_m.mean, ate.horizontal_m.median, ate.horizontal_m.max);
+        a << buf;
         std::snprintf(buf, sizeof buf, "  %-16s %10.4f %10.4f %10.4f %10.4f\n", "rotation [deg]",
                       ate.rotation_deg.rmse, ate.rotation_deg.mean, ate.rotation_deg.median, ate.rotation_deg.max);
         a << buf;

@@ -138,6 +138,14 @@ TEST_CASE("ATE statistics equal the hand-computed RMSE, mean, median and max", "
   CHECK(r.translation_m.median == Approx(3.0).epsilon(1e-12));
   CHECK(r.translation_m.max == Approx(10.0).epsilon(1e-12));
   CHECK(r.rotation_deg.max == 0.0);
+  // Split along z (0.8 of each error) and across it (0.6): RMSE 0.8 and 0.6 sqrt(26), max 8 and 6,
+  // and the squares add up to the total.
+  CHECK(r.vertical_m.rmse == Approx(0.8 * std::sqrt(26.0)).epsilon(1e-12));
+  CHECK(r.horizontal_m.rmse == Approx(0.6 * std::sqrt(26.0)).epsilon(1e-12));
+  CHECK(r.vertical_m.max == Approx(8.0).epsilon(1e-12));
+  CHECK(r.horizontal_m.max == Approx(6.0).epsilon(1e-12));
+  CHECK(r.vertical_m.rmse * r.vertical_m.rmse + r.horizontal_m.rmse * r.horizontal_m.rmse ==
+        Approx(r.translation_m.rmse * r.translation_m.rmse).epsilon(1e-12));
   // Even count: the median is the mean of the two middle values.
   CHECK(eval::computeStats({4, 1, 3, 2}).median == 2.5);
 }

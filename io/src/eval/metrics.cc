@@ -55,7 +55,7 @@ AteResult computeAte(const std::vector<io::StampedPose>& est, const std::vector<
   }
   r.alignment = umeyama(src, dst, mode);
   const Eigen::Quaterniond q_align(r.alignment.R);
-  std::vector<double> rot_deg;
+  std::vector<double> rot_deg, vertical, horizontal;
   double dist = 0.0;
   for (Eigen::Index k = 0; k < n; ++k) {
     const auto& e = est[pairs[static_cast<std::size_t>(k)].first];
@@ -64,7 +64,10 @@ AteResult computeAte(const std::vector<io::StampedPose>& est, const std::vector<
     a.t = e.t;
     a.p = r.alignment.apply(e.p);
     a.q = (q_align * e.q).normalized();
-    r.translation_errors_m.push_back((g.p - a.p).norm());
+    const Eigen::Vector3d err = g.p - a.p;
+    r.translation_errors_m.push_back(err.norm());
+    vertical.push_back(std::fabs(err.z()));
+    horizontal.push_back(err.head<2>().norm());
     rot_deg.push_back(angleRad(g.q.conjugate() * a.q) * kRadToDeg);
     if (k > 0) dist += (g.p - r.matched_groundtruth.back().p).norm();
     r.distance_m.push_back(dist);
@@ -73,6 +76,8 @@ AteResult computeAte(const std::vector<io::StampedPose>& est, const std::vector<
   }
   r.translation_m = computeStats(r.translation_errors_m);
   r.rotation_deg = computeStats(rot_deg);
+  r.vertical_m = computeStats(vertical);
+  r.horizontal_m = computeStats(horizontal);
   return r;
 }
 

@@ -20,6 +20,10 @@ struct AteResult {
   Alignment alignment;          // maps estimate positions onto ground truth
   ErrorStats translation_m;     // |p_gt - align(p_est)|
   ErrorStats rotation_deg;      // angle of R_gt^T (R_align R_est)
+  // The same position error split along the ground-truth frame's z axis (up in W, ENU) and
+  // across it: per pair translation^2 = vertical^2 + horizontal^2, so the RMSEs add in squares.
+  ErrorStats vertical_m;        // |z of (p_gt - align(p_est))|
+  ErrorStats horizontal_m;      // |xy of (p_gt - align(p_est))|
   std::vector<double> translation_errors_m;  // per pair, in pair order
   std::vector<double> distance_m;            // ground-truth path length from the first pair
   std::vector<io::StampedPose> aligned_estimate;  // associated estimate poses after alignment
