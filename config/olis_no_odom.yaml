@@ -69,6 +69,7 @@ map:
   output_leaf_m: 0.2             # voxel of the output PCD map
   flush_distance_m: 300          # voxels > 300 m behind the newest keyframe go to disk (bounded memory)
   point_stride: 1                # every deskewed point of a keyframe enters the voxel map
+  write_in_background: true      # voxelise and spool the map on a worker thread (the same map)
 
 lidar:
   preprocess:

@@ -135,7 +135,7 @@ struct Olis::Impl {
 
   std::unique_ptr<SlidingWindow> window;
   lidar::LocalMap local_map;
-  std::unique_ptr<VoxelMapWriter> map_writer;
+  std::unique_ptr<KeyframeMapSink> map_writer;
   std::map<std::uint64_t, StateInfo> info;
   bool is_initialized = false;
   std::uint64_t last_id = 0;
@@ -209,7 +209,8 @@ Olis::Impl::Impl(const OlisConfig& c, const OlisRig& r)
   const std::string temp = (std::filesystem::temp_directory_path() /
                             ("raillomer_olis_map_" + std::to_string(reinterpret_cast<std::uintptr_t>(this)) + ".bin"))
                                .string();
-  map_writer = std::make_unique<VoxelMapWriter>(c.map.output_leaf_m, c.map.flush_distance_m, temp);
+  map_writer = std::make_unique<KeyframeMapSink>(
+      std::make_unique<VoxelMapWriter>(c.map.output_leaf_m, c.map.flush_distance_m, temp), c.map.write_in_background);
 }
 
 void Olis::Impl::process(const io::SensorMessage& m) {
@@ -731,11 +732,10 @@ void Olis::Impl::finalizeState(std::uint64_t id) {
   final_states.push_back(e);
   StateInfo& si = info.at(id);
   if (si.keyframe && !si.points_l.empty()) {
-    const Eigen::Isometry3f T_w_l = (e.T_w_b * T_b_l).cast<float>();
-    std::vector<Eigen::Vector3f> pw;
-    pw.reserve(si.points_l.size());
-    for (const auto& p : si.points_l) pw.push_back(T_w_l * p);
-    map_writer->add(pw, si.intensity, e.T_w_b.translation());
+    // The state leaves the window here: its points move to the map sink (transformed to W and
+    // voxelised on its worker thread with map.write_in_background).
+    map_writer->add(std::move(si.points_l), (e.T_w_b * T_b_l).cast<float>(), std::move(si.intensity),
+                    e.T_w_b.translation());
   }
   info.erase(id);
 }

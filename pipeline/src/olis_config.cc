@@ -246,6 +246,7 @@ OlisConfig loadOlisConfig(const std::string& path) {
     c.map.output_leaf_m = s.positive("output_leaf_m", "m");
     c.map.flush_distance_m = s.positive("flush_distance_m", "m");
     c.map.point_stride = s.integer("point_stride", "an integer >= 1", 1);
+    c.map.write_in_background = s.boolean("write_in_background");
     s.finish();
   }
   {

@@ -114,4 +114,91 @@ std::size_t VoxelMapWriter::write(const std::string& path) {
   return n;
 }
 
+KeyframeMapSink::KeyframeMapSink(std::unique_ptr<VoxelMapWriter> writer, bool background, std::size_t max_pending)
+    : writer_(std::move(writer)), background_(background), max_pending_(std::max<std::size_t>(1, max_pending)) {
+  if (!writer_) throw std::invalid_argument("KeyframeMapSink: null writer");
+  if (background_) worker_ = std::thread([this] { run(); });
+}
+
+KeyframeMapSink::~KeyframeMapSink() {
+  if (!background_) return;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  work_.notify_all();
+  worker_.join();
+}
+
+void KeyframeMapSink::insert(Job& job) {
+  for (Eigen::Vector3f& p : job.points) p = job.T_w_l * p;
+  writer_->add(job.points, job.intensity, job.p_w_sensor);
+}
+
+void KeyframeMapSink::rethrowLocked() {
+  if (error_) {
+    std::exception_ptr e = error_;
+    error_ = nullptr;
+    std::rethrow_exception(e);
+  }
+}
+
+void KeyframeMapSink::add(std::vector<Eigen::Vector3f> points_l, const Eigen::Isometry3f& T_w_l,
+                          std::vector<float> intensity, const Eigen::Vector3d& p_w_sensor) {
+  Job job{std::move(points_l), T_w_l, std::move(intensity), p_w_sensor};
+  if (!background_) {
+    insert(job);
+    return;
+  }
+  std::unique_lock<std::mutex> lock(mutex_);
+  rethrowLocked();
+  space_.wait(lock, [&] { return queue_.size() < max_pending_ || error_; });
+  rethrowLocked();
+  queue_.push_back(std::move(job));
+  lock.unlock();
+  work_.notify_one();
+}
+
+void KeyframeMapSink::run() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    work_.wait(lock, [&] { return stop_ || !queue_.empty(); });
+    if (queue_.empty()) return;  // stop_ and nothing left
+    Job job = std::move(queue_.front());
+    queue_.pop_front();
+    busy_ = true;
+    const bool failed_before = error_ != nullptr;  // after a failure the rest is dropped until
+    lock.unlock();                                   // the caller has been given the error
+    space_.notify_one();
+    std::exception_ptr failure;
+    try {
+      if (!failed_before) insert(job);
+    } catch (...) {
+      failure = std::current_exception();
+    }
+    lock.lock();
+    if (failure && !error_) error_ = failure;
+    busy_ = false;
+    if (queue_.empty()) idle_.notify_all();
+    space_.notify_all();
+  }
+}
+
+void KeyframeMapSink::drain() {
+  if (!background_) return;
+  std::unique_lock<std::mutex> lock(mutex_);
+  idle_.wait(lock, [&] { return (queue_.empty() && !busy_) || error_; });
+  rethrowLocked();
+}
+
+std::size_t KeyframeMapSink::write(const std::string& path) {
+  drain();
+  return writer_->write(path);
+}
+
+std::size_t KeyframeMapSink::voxelsInMemory() {
+  drain();
+  return writer_->voxelsInMemory();
+}
+
 }  // namespace raillomer::pipeline

@@ -4,6 +4,9 @@
 // the two ablations (config/olis.yaml, olis_no_rail.yaml, olis_no_odom.yaml).
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -58,6 +61,8 @@ struct RunResult {
   raillomer::pipeline::OlisStats stats;
   std::vector<raillomer::pipeline::OlisStateEstimate> states;
   raillomer::eval::AteResult ate;
+  std::size_t map_points = 0;
+  std::string map_bytes;  // the written PCD map
 };
 
 RunResult run(const OlisConfig& config) {
@@ -68,6 +73,11 @@ RunResult run(const OlisConfig& config) {
   RunResult r;
   r.stats = olis.stats();
   r.states = olis.states();
+  const std::string map_path = (std::filesystem::temp_directory_path() / "raillomer_test_olis_run_map.pcd").string();
+  r.map_points = olis.writeMap(map_path);
+  std::ifstream in(map_path, std::ios::binary);
+  r.map_bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  std::filesystem::remove(map_path);
   r.ate = raillomer::eval::computeAte(olis.trajectory(), rec.truth, raillomer::eval::AlignMode::kYaw);
   return r;
 }
@@ -78,13 +88,18 @@ RunResult run(const std::string& config_file) {
 
 }  // namespace
 
-TEST_CASE("OLIS gives the same result with the rail extraction beside the features or after them",
+TEST_CASE("OLIS gives the same result and map with its work on one thread or spread over two",
           "[pipeline][olis]") {
   OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
-  REQUIRE(config.rail.extract_in_parallel);  // the shipped setting
+  REQUIRE(config.rail.extract_in_parallel);  // the shipped settings: rails beside the features,
+  REQUIRE(config.map.write_in_background);   // the output map voxelised on a worker thread
   const RunResult parallel = run(config);
   config.rail.extract_in_parallel = false;
+  config.map.write_in_background = false;
   const RunResult sequential = run(config);
+  CHECK(parallel.map_points > 1000);
+  CHECK(parallel.map_points == sequential.map_points);
+  CHECK(parallel.map_bytes == sequential.map_bytes);  // byte for byte
   REQUIRE(parallel.states.size() == sequential.states.size());
   REQUIRE(parallel.states.size() > 50);
   CHECK(parallel.stats.rail_found == sequential.stats.rail_found);

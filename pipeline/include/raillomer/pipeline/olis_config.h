@@ -61,6 +61,8 @@ struct OlisMapConfig {
   double flush_distance_m = 300.0;
   // Every point of a keyframe or one in this many (count) into the output map (cost bound).
   int point_stride = 1;
+  // Voxelise the keyframes into the output map on a worker thread (same map, tested).
+  bool write_in_background = true;
 };
 
 struct OlisLidarConfig {

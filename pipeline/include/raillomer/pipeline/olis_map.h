@@ -8,14 +8,21 @@
 // by the voxels within flush_distance_m of the vehicle, whatever the run length. A place revisited
 // after its voxels were flushed (a long backward run over the same track) gets new voxels next to
 // the flushed ones: the map then holds up to two points per voxel there (accepted: no re-merge).
+#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <deque>
+#include <exception>
+#include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 namespace raillomer::pipeline {
 
@@ -53,6 +60,49 @@ class VoxelMapWriter {
   std::unordered_map<std::uint64_t, Cell> voxels_;
   std::FILE* temp_ = nullptr;
   std::size_t flushed_ = 0;
+};
+
+// Feeds a VoxelMapWriter keyframe by keyframe, on a worker thread when `background` (else inline),
+// so that the transform to W, the voxel insertion and the spooling of far voxels (up to ~15 ms on
+// a flush) leave the estimator's thread. Keyframes are inserted in the order they were given, by
+// one thread, so the map is identical either way. At most max_pending keyframes wait: add()
+// blocks beyond that, so memory stays bounded if the worker falls behind. An error on the worker
+// (e.g. a spool file that cannot be written) is rethrown by the next add(), drain() or write().
+class KeyframeMapSink {
+ public:
+  KeyframeMapSink(std::unique_ptr<VoxelMapWriter> writer, bool background, std::size_t max_pending = 8);
+  ~KeyframeMapSink();  // finishes the queued keyframes, then stops the worker (errors are dropped)
+  KeyframeMapSink(const KeyframeMapSink&) = delete;
+  KeyframeMapSink& operator=(const KeyframeMapSink&) = delete;
+
+  // points_l in the sensor frame; the writer gets T_w_l * p, seen from p_w_sensor.
+  void add(std::vector<Eigen::Vector3f> points_l, const Eigen::Isometry3f& T_w_l, std::vector<float> intensity,
+           const Eigen::Vector3d& p_w_sensor);
+  void drain();                                 // waits until every queued keyframe is in the writer
+  std::size_t write(const std::string& path);   // drain(), then VoxelMapWriter::write
+  std::size_t voxelsInMemory();                 // drain(), then the writer's count
+  bool background() const { return background_; }
+
+ private:
+  struct Job {
+    std::vector<Eigen::Vector3f> points;
+    Eigen::Isometry3f T_w_l;
+    std::vector<float> intensity;
+    Eigen::Vector3d p_w_sensor;
+  };
+  void insert(Job& job);
+  void run();
+  void rethrowLocked();
+
+  std::unique_ptr<VoxelMapWriter> writer_;
+  bool background_;
+  std::size_t max_pending_;
+  std::mutex mutex_;
+  std::condition_variable work_, space_, idle_;
+  std::deque<Job> queue_;
+  bool busy_ = false, stop_ = false;
+  std::exception_ptr error_;
+  std::thread worker_;
 };
 
 }  // namespace raillomer::pipeline
