@@ -13,6 +13,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <unistd.h>  // getpid: the map spool file is per process
+
 #include <Eigen/Eigenvalues>
 
 #include "nav_state_blocks.h"
@@ -207,7 +209,8 @@ Olis::Impl::Impl(const OlisConfig& c, const OlisRig& r)
     rail_extractor.emplace(rc);
   }
   const std::string temp = (std::filesystem::temp_directory_path() /
-                            ("raillomer_olis_map_" + std::to_string(reinterpret_cast<std::uintptr_t>(this)) + ".bin"))
+                            ("raillomer_olis_map_" + std::to_string(::getpid()) + "_" +
+                             std::to_string(reinterpret_cast<std::uintptr_t>(this)) + ".bin"))
                                .string();
   map_writer = std::make_unique<KeyframeMapSink>(
       std::make_unique<VoxelMapWriter>(c.map.output_leaf_m, c.map.flush_distance_m, temp), c.map.write_in_background);
@@ -369,8 +372,8 @@ Olis::Impl::LidarResult Olis::Impl::frontEnd(const io::LidarFrame& f, const Eige
 
   // The rail extraction reads the same deskewed points as the feature extraction and shares
   // nothing else with it (RailExtractor::extract is const): with extract_in_parallel it runs on
-  // a second thread meanwhile. std::async's future joins it even if the features throw.
-  std::future<rail::RailDetection> rail_job;
+  // a second thread meanwhile. std::async's future joins it even if the features throw; it is
+  // declared last so that what the task refers to (out, rail_ms) outlives that join.
   double rail_ms = 0.0;
   auto extractRail = [&] {
     const auto t_rail = Clock::now();
@@ -378,6 +381,7 @@ Olis::Impl::LidarResult Olis::Impl::frontEnd(const io::LidarFrame& f, const Eige
     rail_ms = msSince(t_rail);
     return d;
   };
+  std::future<rail::RailDetection> rail_job;
   if (rail_extractor && config.rail.extract_in_parallel) rail_job = std::async(std::launch::async, extractRail);
 
   t0 = Clock::now();

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
 
 #include "raillomer/eval/metrics.h"
@@ -73,7 +75,12 @@ RunResult run(const OlisConfig& config) {
   RunResult r;
   r.stats = olis.stats();
   r.states = olis.states();
-  const std::string map_path = (std::filesystem::temp_directory_path() / "raillomer_test_olis_run_map.pcd").string();
+  // ctest runs the cases of this file in parallel processes: one file per process and run.
+  static int run_index = 0;
+  const std::string map_path = (std::filesystem::temp_directory_path() /
+                                ("raillomer_test_olis_run_map_" + std::to_string(::getpid()) + "_" +
+                                 std::to_string(run_index++) + ".pcd"))
+                                   .string();
   r.map_points = olis.writeMap(map_path);
   std::ifstream in(map_path, std::ios::binary);
   r.map_bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());

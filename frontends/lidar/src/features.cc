@@ -146,7 +146,7 @@ void selectPerRegion(const std::vector<Eigen::Vector3f>& pts, const std::vector<
     all.el_lo = std::min(all.el_lo, chunk_bounds[c].el_lo);
     all.el_hi = std::max(all.el_hi, chunk_bounds[c].el_hi);
   }
-  if (all.behind) {  // the azimuth itself (a points at x <= 0 has no finite tangent)
+  if (all.behind) {  // the azimuth itself (a point at x <= 0 has no finite tangent)
     all.az_lo = std::numeric_limits<float>::infinity();
     all.az_hi = -std::numeric_limits<float>::infinity();
     for (std::size_t i = 0; i < n; ++i) {
