@@ -6,5 +6,7 @@ file(GLOB RAILLOMER_FACTORS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURC
 foreach(src ${RAILLOMER_FACTORS_TEST_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   raillomer_add_test(factors_${name} SOURCES ${src} DEPS raillomer::graph raillomer::factors LABELS factors)
-  target_include_directories(factors_${name} PRIVATE ${PROJECT_SOURCE_DIR}/benchmarks)
+  # factors/src too: the internal headers shared by several factors (anchored_point.h) are tested
+  # on their own.
+  target_include_directories(factors_${name} PRIVATE ${PROJECT_SOURCE_DIR}/benchmarks ${PROJECT_SOURCE_DIR}/factors/src)
 endforeach()
