@@ -320,26 +320,20 @@ int runRun(int argc, char** argv) {
                       "  %-16s %10s %10s %10s %10s\n",
                       ate.association.pairs.size(), dist, "", "rmse", "mean", "median", "max");
         a << buf;
-        std::snprintf(buf, sizeof buf, "  %-16s %10.4f %10.4f %10.4f %10.4f\n", "translation [m]",
-                      ate.translation_m.rmse, ate.translation_m.mean, ate.translation_m.median, ate.translation_m.max);
-        a << buf;
-        std::snprintf(buf, sizeof buf, "  %-16s %10.4f %10.4f %10.4f %10.4f\n", "  vertical [m]", ate.vertical_m.rmse,
-                      ate.vertical_m.mean, ate.vertical_m.median, ate.vertical_m.max);
-        a << buf;
-        std::snprintf(buf, sizeof buf, "  %-16s %10.4f %10.4f %10.4f %10.4f\n", "  horizontal [m]",
-                      ate.horizontal_m.rmse, ate.horizontal_m.mean, ate.horizontal_m.median, ate.horizontal_m.max);
-        a << buf;
-        std::snprintf(buf, sizeof buf, "  %-16s %10.4f %10.4f %10.4f %10.4f\n", "rotation [deg]",
-                      ate.rotation_deg.rmse, ate.rotation_deg.mean, ate.rotation_deg.median, ate.rotation_deg.max);
-        a << buf;
+        auto row = [&](const char* name, const raillomer::eval::ErrorStats& st) {
+          std::snprintf(buf, sizeof buf, "  %-16s %10.4f %10.4f %10.4f %10.4f\n", name, st.rmse, st.mean, st.median,
+                        st.max);
+          a << buf;
+        };
+        row("translation [m]", ate.translation_m);
+        row("  vertical [m]", ate.vertical_m);
+        row("  horizontal [m]", ate.horizontal_m);
+        row("rotation [deg]", ate.rotation_deg);
         // Roll/pitch error against gravity: independent of the alignment (W's z is up in both).
         std::vector<double> tilt_deg;
         for (const auto& [ie, ig] : ate.association.pairs)
           tilt_deg.push_back(raillomer::pipeline::tiltError(traj[ie].q, groundtruth[ig].q) * 180.0 / M_PI);
-        const auto ts = raillomer::eval::computeStats(tilt_deg);
-        std::snprintf(buf, sizeof buf, "  %-16s %10.4f %10.4f %10.4f %10.4f\n", "tilt [deg]", ts.rmse, ts.mean,
-                      ts.median, ts.max);
-        a << buf;
+        row("tilt [deg]", raillomer::eval::computeStats(tilt_deg));
         std::snprintf(buf, sizeof buf, "  ATE RMSE / distance: %.4f %%\n",
                       dist > 0.0 ? 100.0 * ate.translation_m.rmse / dist : 0.0);
         a << buf;
