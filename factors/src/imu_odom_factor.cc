@@ -94,14 +94,18 @@ bool ImuOdomFactor::evaluateImpl(const double* const* parameters, double* residu
   r.template segment<3>(kBa) = b_j.head<3>() - b_i.head<3>();
   r.template segment<3>(kBg) = b_j.tail<3>() - b_i.tail<3>();
 
-  double c_i = 0.0;
-  Vector3d RD = Vector3d::Zero();
+  double c_i = 0.0, k = 0.0;  // k = c_lin / c_i (header: the odometer row in measured units)
+  const double c_lin = m.scaleLin();
+  Vector3d RD = Vector3d::Zero(), D = Vector3d::Zero();
   const Vector3d& p_b_o = m.params().p_b_o;
   if constexpr (kOdo) {
     c_i = parameters[bCi][0];
+    if (!(c_i >= kMinScale)) return false;
     const double c_j = parameters[bCj][0];
+    k = c_lin / c_i;
     RD = R_i_t * (p_j + R_j * p_b_o - p_i);
-    r.template segment<3>(kP) = RD - p_b_o - c_i * d.phi_unscaled;
+    D = RD - p_b_o;
+    r.template segment<3>(kP) = k * D - c_lin * d.phi_unscaled;
     r(kC) = c_j - c_i;
   }
   if (!jacobians) return true;
@@ -119,8 +123,8 @@ bool ImuOdomFactor::evaluateImpl(const double* const* parameters, double* residu
     J.template block<3, 3>(kB, 3) = so3::hat(RB);
     J.template block<3, 3>(kT, 3) = -Jr_inv * R_ij.transpose();
     if constexpr (kOdo) {
-      J.template block<3, 3>(kP, 0) = -R_i_t;
-      J.template block<3, 3>(kP, 3) = so3::hat(RD);
+      J.template block<3, 3>(kP, 0) = -k * R_i_t;
+      J.template block<3, 3>(kP, 3) = k * so3::hat(RD);
     }
   }
   if (jacobians[bVi]) {
@@ -141,7 +145,7 @@ bool ImuOdomFactor::evaluateImpl(const double* const* parameters, double* residu
         -Jr_inv * E.transpose() * so3::rightJacobian(m.J_gamma_bg() * dbg) * m.J_gamma_bg();
     J.template block<3, 3>(kBa, 0) = -I;
     J.template block<3, 3>(kBg, 3) = -I;
-    if constexpr (kOdo) J.template block<3, 3>(kP, 3) = -c_i * m.J_phi_bg();
+    if constexpr (kOdo) J.template block<3, 3>(kP, 3) = -c_lin * m.J_phi_bg();
   }
   if (jacobians[bXj]) {
     Eigen::Map<Row6> J(jacobians[bXj]);
@@ -149,8 +153,8 @@ bool ImuOdomFactor::evaluateImpl(const double* const* parameters, double* residu
     J.template block<3, 3>(kA, 0) = R_i_t;
     J.template block<3, 3>(kT, 3) = Jr_inv;
     if constexpr (kOdo) {
-      J.template block<3, 3>(kP, 0) = R_i_t;
-      J.template block<3, 3>(kP, 3) = -R_ij * so3::hat(p_b_o);
+      J.template block<3, 3>(kP, 0) = k * R_i_t;
+      J.template block<3, 3>(kP, 3) = -k * R_ij * so3::hat(p_b_o);
     }
   }
   if (jacobians[bVj]) {
@@ -168,7 +172,7 @@ bool ImuOdomFactor::evaluateImpl(const double* const* parameters, double* residu
     if (jacobians[bCi]) {
       Eigen::Map<Eigen::Matrix<double, kRows, 1>> J(jacobians[bCi]);
       J.setZero();
-      J.template segment<3>(kP) = -d.phi_unscaled;
+      J.template segment<3>(kP) = -(k / c_i) * D;
       J(kC) = -1.0;
     }
     if (jacobians[bCj]) {

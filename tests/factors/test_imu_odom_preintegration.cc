@@ -803,6 +803,79 @@ TEST_CASE("small solve: four keyframes chained by preintegration recover the tru
   }
 }
 
+namespace {
+
+// Keyframes every 0.1 s over 2 s, poses held at the truth by stiff priors (what scan-to-map
+// registration does at standstill and while moving), velocities and biases free, a loose prior
+// c = 1 +- 0.05 on the first scale, odometer readings with white noise 0.02 m/s per 400 Hz sample
+// (the simulator's wheel: +-0.02 m/s around 0 at standstill). Returns the solved scale at the end.
+double solvedScaleWithNoisyOdometer(bool standstill, double c_true, bool* usable) {
+  const Rig rig = testRig();
+  const Trajectory tr(rig, 1.0, trueBias(), c_true, standstill);
+  const int K = 21, steps = 40;
+  const double rate = 400.0, dt = 1.0 / rate, speed_sigma = 0.02;
+  ImuOdomParams params = paramsFor(rig);
+  params.odom_speed_noise_density = speed_sigma * std::sqrt(dt);  // sigma per sample -> density
+  std::mt19937_64 rng(2024);
+  std::normal_distribution<double> noise(0.0, speed_sigma);
+  raillomer::FactorGraph graph;
+  Values values;
+  for (int i = 0; i < K; ++i) {
+    const State x = tr.state(0.1 * i);
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = x.R_w_b;
+    T.translation() = x.p_w_b;
+    graph.add(std::make_shared<PosePrior>(X(i), T, 1e-5));
+    insertState(values, i, x, trueBias(), 1.0);
+  }
+  graph.add(std::make_shared<VectorPrior>(B(0), trueBias(), 1e-4));
+  graph.add(std::make_shared<VectorPrior>(C(0), Eigen::VectorXd::Constant(1, 1.0), 0.05));
+  for (int i = 0; i + 1 < K; ++i) {
+    const double t0 = 0.1 * i;
+    Readings r = tr.readings(t0);
+    auto m = std::make_shared<PreintegratedImuOdom>(params, trueBias(), 1.0, r.acc_b, r.gyro_b,
+                                                    r.speed_o + noise(rng));
+    for (int k = 1; k <= steps; ++k) {
+      r = tr.readings(t0 + k * dt);
+      REQUIRE(m->integrate(dt, r.acc_b, r.gyro_b, r.speed_o + noise(rng)));
+    }
+    graph.add(std::make_shared<ImuOdomFactor>(i, i + 1, m));
+  }
+  raillomer::SolverOptions opt;
+  opt.max_iterations = 50;
+  opt.max_time_s = 10.0;
+  opt.function_tolerance = 1e-14;
+  opt.parameter_tolerance = 1e-14;
+  opt.linear_solver = raillomer::LinearSolver::DenseQR;
+  const auto summary = graph.solve(values, opt);
+  *usable = summary.usable;
+  return values.vector(C(K - 1))(0);
+}
+
+}  // namespace
+
+TEST_CASE("standstill leaves the odometer scale at its prior and motion still estimates it",
+          "[factors][preintegration]") {
+  // Errors in variables: with r_phi = D - c phi_c, d r / d c = -phi_c is the MEASURED integral,
+  // pure noise at standstill, and least squares pulls c towards 0. Over these 20 intervals the
+  // noise carries about (phi / sigma_phi)^2 ~ 1 unit of such spurious information each against the
+  // prior's 1 / 0.05^2 = 400: c would settle near 400 / 420 = 0.95. The measured-units residual
+  // takes d r / d c from the states (D = 0 at standstill), so c keeps its prior. Tolerance 1e-3:
+  // 1/50 of that shrinkage; the poses are held to 1e-5 m, so D / sigma_phi (3e-4 m per interval)
+  // leaves c within ~1e-4 of the prior.
+  bool usable = false;
+  const double c_still = solvedScaleWithNoisyOdometer(true, 1.03, &usable);
+  REQUIRE(usable);
+  INFO("scale after 2 s of standstill: " << c_still);
+  CHECK(std::abs(c_still - 1.0) < 1e-3);
+  // Moving at ~8 m/s the same noisy readings and held poses determine c: 16 m of travel with
+  // ~3e-4 m of odometer noise per 0.8 m interval gives sigma_c ~ 1e-4; tolerance 1e-3.
+  const double c_moving = solvedScaleWithNoisyOdometer(false, 1.03, &usable);
+  REQUIRE(usable);
+  INFO("scale after 2 s at ~8 m/s: " << c_moving);
+  CHECK(std::abs(c_moving - 1.03) < 1e-3);
+}
+
 TEST_CASE("evaluate and per-sample integrate do not allocate", "[factors][preintegration]") {
   const Rig rig = testRig();
   const Trajectory tr(rig, 1.0, trueBias(), 1.0);

@@ -15,26 +15,36 @@
 //   r_beta  = R_i^T (v_j - v_i + g^W dT) - beta_c
 //   r_theta = Log(gamma_c^T R_i^T R_j)                  (3-D Log, exact at any angle)
 //   r_ba    = b_a,j - b_a,i      r_bg = b_g,j - b_g,i
-//   r_phi   = R_i^T (p_j + R_j p_b_o - p_i) - p_b_o - c_i phi_c
+//   r_phi   = (c_lin / c_i) D - c_lin phi_c,   D = R_i^T (p_j + R_j p_b_o - p_i) - p_b_o
 //   r_c     = c_j - c_i
+// with c_lin = measurement().scaleLin(), the scale at which the covariance was propagated.
 // Departures from the paper's eq. 9: (1) r_theta is Log(.) instead of 2 vec(q_i^-1 q_j gamma^-1),
 // which is only small-angle exact and puts the error on the other side; (2) r_phi keeps BOTH
 // lever-arm terms: the odometer integrates the velocity of point O = p + R p_b_o, so the
 // displacement it sees is R_i^T ((p_j + R_j p_b_o) - (p_i + R_i p_b_o)); the paper's single
 // term R_j p_b_o omits -R_i p_b_o (a constant 1-2 m bias for a real lever arm); (3) the scale
-// multiplies the unscaled integral (phi linear in c) instead of being integrated in.
+// multiplies the unscaled integral (phi linear in c) instead of being integrated in; (4) r_phi
+// compares D / c_i with the measured integral, i.e. in the odometer's own (measured) units,
+// times the constant c_lin so that at c_i = c_lin it equals D - c_i phi_c with the covariance
+// propagated at c_lin. The form D - c_i phi_c has d r / d c = -phi_c, the MEASURED integral:
+// at standstill phi_c is pure noise, and least squares then shrinks c towards 0 (errors in
+// variables: on the simulated twins the estimate fell 4-8 % below its prior over the 10-20 s
+// dwells before the train moved). Here d r / d c = -c_lin D / c_i^2 comes from the states, which a standstill
+// holds at D = 0, so a standstill says nothing about c (test "standstill leaves the odometer
+// scale at its prior ...").
+// c_i < kMinScale is rejected (evaluate returns false: the solver shortens the step).
 //
 // Jacobians (tangent order; E = gamma_c^T R_i^T R_j, Jr^-1 = Jr^-1(r_theta), A, B, D the
 // bracketed vectors of r_alpha, r_beta, r_phi; R (+) d = R Exp(d) => (R Exp(d))^T y ~= R^T y +
 // [R^T y]x d):
 //   x_i: r_alpha [-R_i^T, [R_i^T A]x]   r_beta [0, [R_i^T B]x]   r_theta [0, -Jr^-1 R_j^T R_i]
-//        r_phi   [-R_i^T, [R_i^T D]x]
+//        r_phi   k [-R_i^T, [RD]x]   (k = c_lin / c_i, RD = D + p_b_o)
 //   v_i: r_alpha -R_i^T dT   r_beta -R_i^T
 //   b_i: r_alpha [-J_alpha_ba, -J_alpha_bg]  r_beta [-J_beta_ba, -J_beta_bg]
 //        r_theta [0, -Jr^-1 E^T Jr(J_gamma_bg db_g) J_gamma_bg]  r_ba [-I, 0]  r_bg [0, -I]
-//        r_phi   [0, -c_i J_phi_bg]
-//   c_i: r_phi -phi_c    r_c -1
-//   x_j: r_alpha [R_i^T, 0]   r_theta [0, Jr^-1]   r_phi [R_i^T, -R_i^T R_j [p_b_o]x]
+//        r_phi   [0, -c_lin J_phi_bg]
+//   c_i: r_phi -(k / c_i) D    r_c -1
+//   x_j: r_alpha [R_i^T, 0]   r_theta [0, Jr^-1]   r_phi k [R_i^T, -R_i^T R_j [p_b_o]x]
 //   v_j: r_beta R_i^T     b_j: r_ba [I, 0], r_bg [0, I]     c_j: r_c 1
 //
 // Noise model: NoiseModel::covariance of the measurement's propagated covariance (including the
@@ -55,6 +65,7 @@ namespace raillomer::factors {
 class ImuOdomFactor final : public Factor {
  public:
   using Vector6d = PreintegratedImuOdom::Vector6d;
+  static constexpr double kMinScale = 0.01;  // r_phi divides by c_i (a wheel scale is ~1)
 
   // Keyframe indices i, j: blocks X(i) V(i) B(i) [C(i)] X(j) V(j) B(j) [C(j)].
   ImuOdomFactor(std::uint64_t i, std::uint64_t j, std::shared_ptr<const PreintegratedImuOdom> measurement,
@@ -124,9 +135,12 @@ bool ImuOdomFactor::residualTemplated(const T* const* parameters, T* residual) c
   if (odo) {
     const T c_i = parameters[3][0];
     const T c_j = parameters[7][0];
+    if (!(c_i >= T(kMinScale))) return false;
+    const T c_lin(m.scaleLin());
     const V3 p_b_o = m.params().p_b_o.cast<T>();
     const V3 phi_c = m.phiUnscaled().cast<T>() + m.J_phi_bg().cast<T>() * dbg;
-    r.template segment<3>(15) = R_i_t * (p_j + q_j.toRotationMatrix() * p_b_o - p_i) - p_b_o - c_i * phi_c;
+    const V3 D = R_i_t * (p_j + q_j.toRotationMatrix() * p_b_o - p_i) - p_b_o;
+    r.template segment<3>(15) = (c_lin / c_i) * D - c_lin * phi_c;
     r(18) = c_j - c_i;
   }
   return true;

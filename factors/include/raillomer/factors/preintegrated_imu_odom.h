@@ -21,7 +21,8 @@
 // Preintegrated quantities, all in B_i, at the linearization biases b_lin = [b_a, b_g]:
 //   gamma = R_bi_bj,  beta = int gamma(t) (a_hat - b_a) dt,  alpha = double integral of the same,
 //   phi_unscaled = int gamma(t) R_b_o [s_hat, 0, 0] dt   (the odometer scale c is NOT integrated:
-//   phi is linear in c, the factor uses c_i * phi_unscaled; so d phi / d c = phi_unscaled exactly).
+//   phi is linear in c; the factor compares it with the states' displacement divided by c_i,
+//   imu_odom_factor.h).
 //   At the true states they satisfy (docs/preintegration.md):
 //     alpha = R_i^T (p_j - p_i - v_i dT + 1/2 g^W dT^2)
 //     beta  = R_i^T (v_j - v_i + g^W dT)
