@@ -52,7 +52,9 @@ void usage(std::FILE* f) {
                "                     or a scenario YAML path; ground truth from the simulator\n"
                "  --out DIR          output folder: trajectory.tum, trajectory_online.tum, states.csv\n"
                "                     (every state: pose, velocity, biases, odometer scale), map.pcd,\n"
-               "                     timing.txt, summary.txt; with ground truth also ate.txt,\n"
+               "                     timing.txt, summary.txt, scans.csv (per LiDAR frame: registration\n"
+               "                     outcome, correspondences, correction, degeneracy eigenvalues,\n"
+               "                     rails found); with ground truth also ate.txt,\n"
                "                     groundtruth.tum (100 Hz, the poses the ATE used) and, from the\n"
                "                     simulator or groundtruth_states.csv, groundtruth_states.csv (100 Hz)\n"
                "  --duration S       process only the first S seconds of data\n"
@@ -73,6 +75,22 @@ void writeStatesCsv(const std::string& path, const std::vector<raillomer::io::Gr
                      s.gyro_bias.x(), s.gyro_bias.y(), s.gyro_bias.z(), s.odom_scale})
       out << ',' << raillomer::io::formatDouble(v);
     out << '\n';
+  }
+  if (!out) throw raillomer::io::DataError(path, 0, "write failed");
+}
+
+// One row per LiDAR frame after the first state: what the registration gave (OlisScanReport).
+void writeScansCsv(const std::string& path, const std::vector<raillomer::pipeline::OlisScanReport>& scans) {
+  std::ofstream out(path);
+  if (!out) throw raillomer::io::DataError(path, 0, "cannot create the file");
+  out << "#timestamp [ns],registration,edge_features,plane_features,matched_edges,matched_planes,"
+         "correction_m,correction_deg,nu_1,nu_2,nu_3,nu_4,nu_5,nu_6,degenerate_directions,rail_found\n";
+  for (const auto& r : scans) {
+    out << std::llround(r.t * 1e9) << ',' << raillomer::pipeline::registrationName(r.registration) << ','
+        << r.edge_features << ',' << r.plane_features << ',' << r.matched_edges << ',' << r.matched_planes << ','
+        << raillomer::io::formatDouble(r.correction_m) << ',' << raillomer::io::formatDouble(r.correction_deg);
+    for (int i = 0; i < 6; ++i) out << ',' << raillomer::io::formatDouble(r.relative_eigenvalues(i));
+    out << ',' << r.degenerate_directions << ',' << (r.rail_found ? 1 : 0) << '\n';
   }
   if (!out) throw raillomer::io::DataError(path, 0, "write failed");
 }
@@ -264,6 +282,7 @@ int runRun(int argc, char** argv) {
     }
     const std::size_t map_points = olis.writeMap((fs::path(out_dir) / "map.pcd").string());
     const auto& st = olis.stats();
+    writeScansCsv((fs::path(out_dir) / "scans.csv").string(), st.scans);
     const std::string table = timingTable(st.timing);
 
     std::ostringstream summary;

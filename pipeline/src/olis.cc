@@ -78,6 +78,16 @@ struct StateInfo {
 
 }  // namespace
 
+const char* registrationName(OlisScanReport::Registration r) {
+  switch (r) {
+    case OlisScanReport::Registration::kNoMap: return "no_map";
+    case OlisScanReport::Registration::kFailed: return "failed";
+    case OlisScanReport::Registration::kRejected: return "rejected";
+    case OlisScanReport::Registration::kOk: return "ok";
+  }
+  return "unknown";
+}
+
 std::optional<Eigen::Isometry3d> trackMountingFor(const OlisConfig& config, const std::string& rig_name) {
   const auto it = config.rail.track_mountings.find(rig_name);
   if (it == config.rail.track_mountings.end()) return std::nullopt;
@@ -601,6 +611,11 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
   t0 = Clock::now();
   Eigen::Isometry3d T_init = T_pred;
   std::vector<FactorPtr> lidar_factors;
+  OlisScanReport scan;
+  scan.t = t1;
+  scan.edge_features = static_cast<int>(lr.edges_l.size());
+  scan.plane_features = static_cast<int>(lr.planes_l.size());
+  scan.rail_found = lr.has_rail;
   if (local_map.numKeyframes() > 0 && !lr.planes_l.empty()) {
     // One neighbour cache for this frame's registration and its final correspondences (same map,
     // same features; lidar/correspondence.h).
@@ -610,9 +625,15 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
     bool use_points = config.lidar.window_factors == OlisLidarConfig::WindowFactors::kPoints;
     Eigen::Matrix<double, 6, 1> delta = Eigen::Matrix<double, 6, 1>::Zero();
     bool accepted = reg.ok;
+    scan.registration = OlisScanReport::Registration::kFailed;
+    scan.matched_edges = reg.num_edges;
+    scan.matched_planes = reg.num_planes;
     if (reg.ok) {
       delta.head<3>() = reg.T_w_b.translation() - T_pred.translation();
       delta.tail<3>() = so3::log<double>(Eigen::Matrix3d(T_pred.rotation().transpose() * reg.T_w_b.rotation()));
+      scan.correction_m = delta.head<3>().norm();
+      scan.correction_deg = delta.tail<3>().norm() / kDegToRad;
+      scan.registration = OlisScanReport::Registration::kRejected;
       // Gate: over one 0.1 s frame the IMU/odometer prediction is good to centimetres; a larger
       // LiDAR correction is a wrong registration (repetitive or ambiguous structure).
       if (delta.head<3>().norm() > config.lidar.max_correction_m ||
@@ -625,6 +646,9 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       ++stats.registration_ok;
       const lidar::DegeneracyReport dr = lidar::analyzeDegeneracy(reg.information, config.lidar.degeneracy);
       const bool degenerate = dr.isDegenerate();
+      scan.registration = OlisScanReport::Registration::kOk;
+      scan.relative_eigenvalues = dr.relative_eigenvalues;
+      scan.degenerate_directions = dr.num_degenerate;
       delta = dr.projectUpdate(delta);
       if (degenerate) ++stats.degenerate_frames;
       T_init.translation() = T_pred.translation() + delta.head<3>();
@@ -728,6 +752,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
   marginalizeIfFull(&timing);
   timing.wall_ms = msSince(t_frame);
   stats.timing.push_back(timing);
+  stats.scans.push_back(scan);
   progress(t1);
 }
 

@@ -150,6 +150,48 @@ TEST_CASE("OLIS on a short simulated run tracks the ground truth and the ablatio
   // The odometer scale state is estimated (true c = 1.02 +- 0.005 in this rig, start at 1.0).
   CHECK(full.states.back().odom_scale > 1.005);
 
+  // The per-scan report (scans.csv of `raillomer run`): one row per frame after the first state,
+  // agreeing with the run's counters, each row consistent with the gate and the thresholds.
+  const OlisConfig cfg = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  using Reg = raillomer::pipeline::OlisScanReport::Registration;
+  const auto& scans = full.stats.scans;
+  REQUIRE(scans.size() + 1 == full.stats.states);
+  std::size_t ok = 0, rejected = 0, failed = 0, degenerate = 0, rails = 0;
+  for (std::size_t n = 0; n < scans.size(); ++n) {
+    const auto& r = scans[n];
+    INFO("scan " << n << " at t = " << r.t << ": " << raillomer::pipeline::registrationName(r.registration));
+    if (n > 0) CHECK(r.t > scans[n - 1].t);
+    CHECK(r.edge_features + r.plane_features > 0);
+    if (r.rail_found) ++rails;
+    if (r.degenerate_directions > 0) ++degenerate;
+    switch (r.registration) {
+      case Reg::kOk:
+        ++ok;
+        CHECK(r.matched_edges + r.matched_planes >= cfg.lidar.registration.min_correspondences);
+        CHECK(r.correction_m <= cfg.lidar.max_correction_m);
+        CHECK(r.correction_deg <= cfg.lidar.max_correction_deg);
+        for (int i = 0; i < 6; ++i) CHECK(r.relative_eigenvalues(i) > 0.0);
+        for (int i = 1; i < 6; ++i) CHECK(r.relative_eigenvalues(i) >= r.relative_eigenvalues(i - 1));
+        break;
+      case Reg::kRejected:
+        ++rejected;
+        CHECK((r.correction_m > cfg.lidar.max_correction_m || r.correction_deg > cfg.lidar.max_correction_deg));
+        break;
+      case Reg::kFailed:
+      case Reg::kNoMap:
+        ++failed;
+        CHECK(r.degenerate_directions == 0);  // degeneracy is judged on accepted registrations only
+        break;
+    }
+  }
+  CHECK(ok == full.stats.registration_ok);
+  CHECK(rejected == full.stats.registration_rejected);
+  CHECK(failed == full.stats.registration_failed);
+  CHECK(degenerate == full.stats.degenerate_frames);
+  // stats.rail_found also counts the initializing frame, which has no scan row.
+  CHECK(rails <= full.stats.rail_found);
+  CHECK(rails + 1 >= full.stats.rail_found);
+
   const RunResult no_rail = run("olis_no_rail.yaml");
   INFO("no rail: ATE rmse " << no_rail.ate.translation_m.rmse << " m");
   CHECK(no_rail.stats.rail_factors == 0);

@@ -94,6 +94,24 @@ struct OlisFrameTiming {
   }
 };
 
+// What the LiDAR gave one frame (one per state after the first): the registration's outcome,
+// its correspondences, the correction it asked of the IMU/odometer prediction and the degeneracy
+// eigenvalues of its information (lidar/degeneracy.h), and whether the rails were found.
+struct OlisScanReport {
+  enum class Registration { kNoMap, kFailed, kRejected, kOk };
+  double t = 0.0;                 // frame end time, s
+  Registration registration = Registration::kNoMap;
+  int edge_features = 0, plane_features = 0;    // of the scan
+  int matched_edges = 0, matched_planes = 0;    // correspondences in the registration's last round
+  double correction_m = 0.0, correction_deg = 0.0;  // registration minus prediction (ok/rejected)
+  // nu_i = lambda_i / trace(H_tt) of the registration information, ascending (kOk only), and
+  // how many of them fell below the degeneracy thresholds.
+  Eigen::Matrix<double, 6, 1> relative_eigenvalues = Eigen::Matrix<double, 6, 1>::Zero();
+  int degenerate_directions = 0;
+  bool rail_found = false;
+};
+const char* registrationName(OlisScanReport::Registration r);
+
 struct OlisStateEstimate {
   double t = 0.0;
   Eigen::Isometry3d T_w_b = Eigen::Isometry3d::Identity();
@@ -123,6 +141,7 @@ struct OlisStats {
   bool slot_rate_from_calibration = false;
   std::optional<GravityInitResult> init;
   std::vector<OlisFrameTiming> timing;  // one per processed frame
+  std::vector<OlisScanReport> scans;    // one per frame after the first state
 };
 
 class Olis {
