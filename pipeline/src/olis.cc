@@ -15,6 +15,7 @@
 
 #include <unistd.h>  // getpid: the map spool file is per process
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include "nav_state_blocks.h"
@@ -628,10 +629,13 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
     scan.registration = OlisScanReport::Registration::kFailed;
     scan.matched_edges = reg.num_edges;
     scan.matched_planes = reg.num_planes;
+    scan.planes_too_far = reg.last_stats.plane_rejected[static_cast<int>(lidar::FitStatus::TooFar)];
+    scan.planes_grazing = reg.last_stats.plane_grazing;
     if (reg.ok) {
       delta.head<3>() = reg.T_w_b.translation() - T_pred.translation();
       delta.tail<3>() = so3::log<double>(Eigen::Matrix3d(T_pred.rotation().transpose() * reg.T_w_b.rotation()));
       scan.correction_m = delta.head<3>().norm();
+      scan.correction_b = T_pred.rotation().transpose() * delta.head<3>();
       scan.correction_deg = delta.tail<3>().norm() / kDegToRad;
       scan.registration = OlisScanReport::Registration::kRejected;
       // Gate: over one 0.1 s frame the IMU/odometer prediction is good to centimetres; a larger
@@ -648,6 +652,16 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       const bool degenerate = dr.isDegenerate();
       scan.registration = OlisScanReport::Registration::kOk;
       scan.relative_eigenvalues = dr.relative_eigenvalues;
+      {
+        const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(reg.information);
+        if (ldlt.info() == Eigen::Success && ldlt.isPositive() && dr.eigenvalues(0) > 0.0) {
+          const Eigen::Matrix3d R_t = T_pred.rotation().transpose();
+          const Eigen::Matrix3d S = R_t *
+                                    ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity()).topLeftCorner<3, 3>() *
+                                    R_t.transpose();
+          scan.sigma_b = S.diagonal().cwiseMax(0.0).cwiseSqrt();
+        }
+      }
       scan.degenerate_directions = dr.num_degenerate;
       delta = dr.projectUpdate(delta);
       if (degenerate) ++stats.degenerate_frames;

@@ -169,6 +169,9 @@ TEST_CASE("OLIS on a short simulated run tracks the ground truth and the ablatio
         ++ok;
         CHECK(r.matched_edges + r.matched_planes >= cfg.lidar.registration.min_correspondences);
         CHECK(r.correction_m <= cfg.lidar.max_correction_m);
+        CHECK(std::abs(r.correction_b.norm() - r.correction_m) < 1e-9);
+        CHECK((r.sigma_b.array() > 0.0).all());  // an accepted registration has a positive-definite H
+        CHECK((r.sigma_b.array() < 1.0).all());  // and locates the scan to better than 1 m
         CHECK(r.correction_deg <= cfg.lidar.max_correction_deg);
         for (int i = 0; i < 6; ++i) CHECK(r.relative_eigenvalues(i) > 0.0);
         for (int i = 1; i < 6; ++i) CHECK(r.relative_eigenvalues(i) >= r.relative_eigenvalues(i - 1));

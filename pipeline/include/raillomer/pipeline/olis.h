@@ -103,7 +103,17 @@ struct OlisScanReport {
   Registration registration = Registration::kNoMap;
   int edge_features = 0, plane_features = 0;    // of the scan
   int matched_edges = 0, matched_planes = 0;    // correspondences in the registration's last round
+  // Plane features of that round refused because their 5 map neighbours were not all within
+  // max_neighbor_distance_m (the map does not cover them), or because the fitted plane is seen
+  // at grazing incidence (plane_min_incidence_deg).
+  int planes_too_far = 0, planes_grazing = 0;
   double correction_m = 0.0, correction_deg = 0.0;  // registration minus prediction (ok/rejected)
+  Eigen::Vector3d correction_b = Eigen::Vector3d::Zero();  // the translation part in B (x along the car)
+  // Standard deviation of the registered position in B that its information claims,
+  // sqrt(diag(R^T [H^-1]_pp R)) (kOk with an invertible H; 0 otherwise). Set against correction_b
+  // it shows how well the information describes the registration's actual scatter (the window
+  // uses H times lidar.registration_information_scale).
+  Eigen::Vector3d sigma_b = Eigen::Vector3d::Zero();
   // nu_i = lambda_i / trace(H_tt) of the registration information, ascending (kOk only), and
   // how many of them fell below the degeneracy thresholds.
   Eigen::Matrix<double, 6, 1> relative_eigenvalues = Eigen::Matrix<double, 6, 1>::Zero();
