@@ -298,6 +298,18 @@ class VectorPrior final : public Factor {
 // both orders of magnitude below the tolerance, while a wrong Jacobian block is off by O(1).
 raillomer::JacobianCheckOptions checkerOptions() { return raillomer::JacobianCheckOptions{}; }
 
+// Dense QR, 50 iterations, the given function and parameter tolerances: the small solves below
+// run to convergence, so what they recover is the estimator's optimum, not an early stop.
+raillomer::SolverOptions smallSolveOptions(double tolerance) {
+  raillomer::SolverOptions opt;
+  opt.max_iterations = 50;
+  opt.max_time_s = 10.0;
+  opt.function_tolerance = tolerance;
+  opt.parameter_tolerance = tolerance;
+  opt.linear_solver = raillomer::LinearSolver::DenseQR;
+  return opt;
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------------------------------
@@ -772,12 +784,7 @@ TEST_CASE("small solve: four keyframes chained by preintegration recover the tru
     b.tail<3>() += s * 0.002 * Vector3d(N01(rng), N01(rng), N01(rng));
     insertState(values, i, x, b, c_true + s * 0.02 * N01(rng));
   }
-  raillomer::SolverOptions opt;
-  opt.max_iterations = 50;
-  opt.max_time_s = 10.0;
-  opt.function_tolerance = 1e-12;
-  opt.parameter_tolerance = 1e-12;
-  opt.linear_solver = raillomer::LinearSolver::DenseQR;
+  const raillomer::SolverOptions opt = smallSolveOptions(1e-12);
   const auto s1 = graph.solve(values, opt);
   INFO(s1.report);
   REQUIRE(s1.usable);
@@ -841,12 +848,7 @@ double solvedScaleWithNoisyOdometer(bool standstill, double c_true, bool* usable
     }
     graph.add(std::make_shared<ImuOdomFactor>(i, i + 1, m));
   }
-  raillomer::SolverOptions opt;
-  opt.max_iterations = 50;
-  opt.max_time_s = 10.0;
-  opt.function_tolerance = 1e-14;
-  opt.parameter_tolerance = 1e-14;
-  opt.linear_solver = raillomer::LinearSolver::DenseQR;
+  const raillomer::SolverOptions opt = smallSolveOptions(1e-14);
   const auto summary = graph.solve(values, opt);
   *usable = summary.usable;
   return values.vector(C(K - 1))(0);
