@@ -77,6 +77,15 @@ struct StateInfo {
   std::vector<float> intensity;
 };
 
+// Standard deviation of the position in B that a registration's information H ([dp, dtheta],
+// dp in W) claims: sqrt(diag(R^T [H^-1]_pp R)); zero when H is not positive definite.
+Eigen::Vector3d claimedPositionSigmaInB(const Eigen::Matrix<double, 6, 6>& H, const Eigen::Matrix3d& R_w_b) {
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(H);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) return Eigen::Vector3d::Zero();
+  const Eigen::Matrix3d P_w = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity()).topLeftCorner<3, 3>();
+  return (R_w_b.transpose() * P_w * R_w_b).diagonal().cwiseMax(0.0).cwiseSqrt();
+}
+
 }  // namespace
 
 const char* registrationName(OlisScanReport::Registration r) {
@@ -634,16 +643,17 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
     if (reg.ok) {
       delta.head<3>() = reg.T_w_b.translation() - T_pred.translation();
       delta.tail<3>() = so3::log<double>(Eigen::Matrix3d(T_pred.rotation().transpose() * reg.T_w_b.rotation()));
-      scan.correction_m = delta.head<3>().norm();
+      const double correction_m = delta.head<3>().norm(), correction_rad = delta.tail<3>().norm();
+      scan.correction_m = correction_m;
+      scan.correction_deg = correction_rad / kDegToRad;
       scan.correction_b = T_pred.rotation().transpose() * delta.head<3>();
-      scan.correction_deg = delta.tail<3>().norm() / kDegToRad;
-      scan.registration = OlisScanReport::Registration::kRejected;
       // Gate: over one 0.1 s frame the IMU/odometer prediction is good to centimetres; a larger
       // LiDAR correction is a wrong registration (repetitive or ambiguous structure).
-      if (delta.head<3>().norm() > config.lidar.max_correction_m ||
-          delta.tail<3>().norm() > config.lidar.max_correction_deg * kDegToRad) {
+      if (correction_m > config.lidar.max_correction_m ||
+          correction_rad > config.lidar.max_correction_deg * kDegToRad) {
         accepted = false;
         ++stats.registration_rejected;
+        scan.registration = OlisScanReport::Registration::kRejected;
       }
     }
     if (accepted) {
@@ -652,16 +662,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       const bool degenerate = dr.isDegenerate();
       scan.registration = OlisScanReport::Registration::kOk;
       scan.relative_eigenvalues = dr.relative_eigenvalues;
-      {
-        const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(reg.information);
-        if (ldlt.info() == Eigen::Success && ldlt.isPositive() && dr.eigenvalues(0) > 0.0) {
-          const Eigen::Matrix3d R_t = T_pred.rotation().transpose();
-          const Eigen::Matrix3d S = R_t *
-                                    ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity()).topLeftCorner<3, 3>() *
-                                    R_t.transpose();
-          scan.sigma_b = S.diagonal().cwiseMax(0.0).cwiseSqrt();
-        }
-      }
+      scan.sigma_b = claimedPositionSigmaInB(reg.information, T_pred.rotation());
       scan.degenerate_directions = dr.num_degenerate;
       delta = dr.projectUpdate(delta);
       if (degenerate) ++stats.degenerate_frames;

@@ -110,10 +110,10 @@ struct OlisScanReport {
   double correction_m = 0.0, correction_deg = 0.0;  // registration minus prediction (ok/rejected)
   Eigen::Vector3d correction_b = Eigen::Vector3d::Zero();  // the translation part in B (x along the car)
   // Standard deviation of the registered position in B that its information claims,
-  // sqrt(diag(R^T [H^-1]_pp R)) (kOk with an invertible H; 0 otherwise). Set against correction_b
-  // it shows how well the information describes the registration's actual scatter (the window's
-  // edge/plane factors carry about this information; a degenerate frame's registration prior
-  // carries H times lidar.registration_information_scale).
+  // sqrt(diag(R^T [H^-1]_pp R)) (kOk with a positive-definite H; 0 otherwise). Set against
+  // correction_b it shows how well the information describes the registration's actual scatter
+  // (the window's edge/plane factors carry about this information; a degenerate frame's
+  // registration prior carries H times lidar.registration_information_scale).
   Eigen::Vector3d sigma_b = Eigen::Vector3d::Zero();
   // nu_i = lambda_i / trace(H_tt) of the registration information, ascending (kOk only), and
   // how many of them fell below the degeneracy thresholds.
