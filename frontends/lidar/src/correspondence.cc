@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 #include <Eigen/Eigenvalues>
 
@@ -304,19 +305,22 @@ Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen
   return out;
 }
 
+namespace {
+// The kernel acts on the whitened residual, so its scale is robust_scale_m in sigma units.
+RobustKernelPtr robustKernelFor(const CorrespondenceConfig& config, double sigma_m) {
+  if (config.robust_kernel == "huber") return RobustKernel::huber(config.robust_scale_m / sigma_m);
+  if (config.robust_kernel == "cauchy") return RobustKernel::cauchy(config.robust_scale_m / sigma_m);
+  return nullptr;
+}
+}  // namespace
+
 std::vector<FactorPtr> makeLidarFactors(const Correspondences& c, Key pose_key, const Eigen::Isometry3d& T_b_l,
                                         const CorrespondenceConfig& config) {
   validate(config);
   const NoiseModelPtr edge_noise = NoiseModel::isotropic(2, config.edge_sigma_m);
   const NoiseModelPtr plane_noise = NoiseModel::isotropic(1, config.plane_sigma_m);
-  // The kernel acts on the whitened residual, so its scale is robust_scale_m in sigma units.
-  auto kernel = [&](double sigma_m) -> RobustKernelPtr {
-    if (config.robust_kernel == "huber") return RobustKernel::huber(config.robust_scale_m / sigma_m);
-    if (config.robust_kernel == "cauchy") return RobustKernel::cauchy(config.robust_scale_m / sigma_m);
-    return nullptr;
-  };
-  const RobustKernelPtr edge_robust = kernel(config.edge_sigma_m);
-  const RobustKernelPtr plane_robust = kernel(config.plane_sigma_m);
+  const RobustKernelPtr edge_robust = robustKernelFor(config, config.edge_sigma_m);
+  const RobustKernelPtr plane_robust = robustKernelFor(config, config.plane_sigma_m);
   std::vector<FactorPtr> out;
   out.reserve(c.edges.size() + c.planes.size());
   for (const EdgeCorrespondence& e : c.edges) {
@@ -326,6 +330,35 @@ std::vector<FactorPtr> makeLidarFactors(const Correspondences& c, Key pose_key, 
   for (const PlaneCorrespondence& p : c.planes) {
     out.push_back(
         std::make_shared<factors::LidarPlaneFactor>(pose_key, p.p_l, p.n_w, p.d_w, T_b_l, plane_noise, plane_robust));
+  }
+  return out;
+}
+
+std::vector<FactorPtr> makeLidarFactors(const Correspondences& c, Key pose_key, const Eigen::Isometry3d& T_b_l,
+                                        const CorrespondenceConfig& config, const Eigen::Matrix3d& W) {
+  validate(config);
+  if (!W.allFinite()) throw std::invalid_argument("makeLidarFactors: the variance weight tensor is not finite");
+  const Eigen::Matrix3d Ws = 0.5 * (W + W.transpose());
+  auto check = [](double w) {
+    if (!(w > 0.0)) throw std::invalid_argument("makeLidarFactors: the variance weight tensor gives a weight <= 0");
+    return w;
+  };
+  std::vector<FactorPtr> out;
+  out.reserve(c.edges.size() + c.planes.size());
+  for (const EdgeCorrespondence& e : c.edges) {
+    const Eigen::Vector3d u = (e.e2_w - e.e1_w).normalized();
+    const double w = check(0.5 * (Ws.trace() - u.dot(Ws * u)));
+    const double sigma = config.edge_sigma_m * std::sqrt(w);
+    out.push_back(std::make_shared<factors::LidarEdgeFactor>(pose_key, e.p_l, e.e1_w, e.e2_w, T_b_l,
+                                                             NoiseModel::isotropic(2, sigma),
+                                                             robustKernelFor(config, sigma)));
+  }
+  for (const PlaneCorrespondence& p : c.planes) {
+    const double w = check(p.n_w.dot(Ws * p.n_w));
+    const double sigma = config.plane_sigma_m * std::sqrt(w);
+    out.push_back(std::make_shared<factors::LidarPlaneFactor>(pose_key, p.p_l, p.n_w, p.d_w, T_b_l,
+                                                              NoiseModel::isotropic(1, sigma),
+                                                              robustKernelFor(config, sigma)));
   }
   return out;
 }

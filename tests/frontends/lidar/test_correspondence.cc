@@ -243,6 +243,62 @@ TEST_CASE("findCorrespondences matches scan features to the map and the factors 
   REQUIRE(factors[0]->robust()->scale() == Approx(cfg.robust_scale_m / cfg.edge_sigma_m));
 }
 
+TEST_CASE("makeLidarFactors with a variance weight tensor scales each factor's sigma by its direction", "[lidar]") {
+  // An edge along W's z and a plane with normal W's x; W = diag(4, 9, 16) in W.
+  Correspondences c;
+  EdgeCorrespondence e;
+  e.p_l = Eigen::Vector3d(1.0, 0.0, 0.0);
+  e.e1_w = Eigen::Vector3d(0.0, 0.0, 0.0);
+  e.e2_w = Eigen::Vector3d(0.0, 0.0, 1.0);
+  c.edges.push_back(e);
+  PlaneCorrespondence p;
+  p.p_l = Eigen::Vector3d(2.0, 1.0, 0.0);
+  p.n_w = Eigen::Vector3d::UnitX();
+  p.d_w = -1.0;
+  c.planes.push_back(p);
+  const CorrespondenceConfig cfg;
+  const Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
+  const Eigen::Matrix3d W = Eigen::Vector3d(4.0, 9.0, 16.0).asDiagonal();
+  raillomer::Values values;
+  values.insertPose(raillomer::X(0), I);
+  const double* params[1] = {values.data(raillomer::X(0))};
+  // The whitened residual is the plain one over sigma; the plain residuals do not change.
+  auto whitened = [&](const std::vector<std::shared_ptr<raillomer::Factor>>& f, int i) {
+    const raillomer::Factor& factor = *f[static_cast<size_t>(i)];
+    double r[2] = {0.0, 0.0};
+    REQUIRE(factor.evaluate(params, r, nullptr));
+    factor.noise()->whitenResidual(r);
+    return factor.residualDim() == 1 ? std::abs(r[0]) : std::hypot(r[0], r[1]);
+  };
+  const auto plain = makeLidarFactors(c, raillomer::X(0), I, cfg);
+  const auto same = makeLidarFactors(c, raillomer::X(0), I, cfg, Eigen::Matrix3d::Identity());
+  const auto weighted = makeLidarFactors(c, raillomer::X(0), I, cfg, W);
+  REQUIRE(weighted.size() == 2);
+  // Plain residuals: the edge point is 1 m from the z axis, the plane point 1 m off x = 1.
+  REQUIRE(whitened(plain, 0) == Approx(1.0 / cfg.edge_sigma_m).epsilon(1e-12));
+  REQUIRE(whitened(plain, 1) == Approx(1.0 / cfg.plane_sigma_m).epsilon(1e-12));
+  REQUIRE(whitened(same, 0) == Approx(whitened(plain, 0)).epsilon(1e-12));
+  REQUIRE(whitened(same, 1) == Approx(whitened(plain, 1)).epsilon(1e-12));
+  // The edge along z measures x and y: w = (4 + 9) / 2. The plane along x: w = 4.
+  REQUIRE(whitened(weighted, 0) == Approx(whitened(plain, 0) / std::sqrt(6.5)).epsilon(1e-12));
+  REQUIRE(whitened(weighted, 1) == Approx(whitened(plain, 1) / 2.0).epsilon(1e-12));
+  // The robust kernel keeps its scale in metres.
+  REQUIRE(weighted[1]->robust()->scale() == Approx(cfg.robust_scale_m / (2.0 * cfg.plane_sigma_m)));
+  // A rotated tensor weighs by the normal's direction: W = R diag(4, 9, 16) R^T with R a
+  // quarter turn about z puts 9 along W's x.
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.5 * M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const auto turned = makeLidarFactors(c, raillomer::X(0), I, cfg, R * W * R.transpose());
+  REQUIRE(whitened(turned, 1) == Approx(whitened(plain, 1) / 3.0).epsilon(1e-12));
+  REQUIRE(whitened(turned, 0) == Approx(whitened(plain, 0) / std::sqrt(6.5)).epsilon(1e-12));
+  // Bad tensors are refused, not used.
+  Eigen::Matrix3d bad = W;
+  bad(0, 0) = std::nan("");
+  REQUIRE_THROWS_WITH(makeLidarFactors(c, raillomer::X(0), I, cfg, bad), Catch::Contains("not finite"));
+  bad = W;
+  bad(0, 0) = -1.0;
+  REQUIRE_THROWS_WITH(makeLidarFactors(c, raillomer::X(0), I, cfg, bad), Catch::Contains("weight <= 0"));
+}
+
 TEST_CASE("CorrespondenceConfig validation names the bad field", "[lidar]") {
   CorrespondenceConfig cfg;
   cfg.num_neighbors = 2;

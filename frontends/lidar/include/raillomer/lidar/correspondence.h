@@ -220,4 +220,14 @@ Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen
 std::vector<std::shared_ptr<Factor>> makeLidarFactors(const Correspondences& correspondences, Key pose_key,
                                         const Eigen::Isometry3d& T_b_l, const CorrespondenceConfig& config);
 
+// The same, with each factor's variance multiplied by a weight read from a symmetric tensor
+// W_w (in W, eigenvalues >= 1 expected, not required): w = n^T W n for a plane with normal n,
+// w = (tr W - u^T W u) / 2 for an edge with direction u (the mean over the two directions its
+// residual measures). Sigma becomes sigma sqrt(w); the robust kernel keeps its scale in metres.
+// W = identity gives the factors of the overload above. Throws std::invalid_argument when W is
+// not finite or gives a weight <= 0.
+std::vector<std::shared_ptr<Factor>> makeLidarFactors(const Correspondences& correspondences, Key pose_key,
+                                        const Eigen::Isometry3d& T_b_l, const CorrespondenceConfig& config,
+                                        const Eigen::Matrix3d& variance_weight_w);
+
 }  // namespace raillomer::lidar
