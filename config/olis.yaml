@@ -143,6 +143,10 @@ lidar:
   max_correction_deg: 0.5
   max_edge_factors: 40           # LiDAR factors per frame kept in the window (evenly subsampled)
   max_plane_factors: 120
+  consistency_weight:            # scatter-matched weight of the window's edge/plane factors (olis_config.h)
+    mode: scalar                 # off | scalar | per_axis (RESULTS: scalar against off on 3 seeds)
+    window_frames: 30            # running mean over this many accepted frames
+    max_weight: 10.0             # variance weight clamp [1, max_weight]
   degeneracy:                    # lidar/degeneracy.h (Zhang et al. 2016), on the registration information
     min_relative_eigenvalue: 0.01  # < 1 % of the features' information faces the direction
     min_eigenvalue: 0            # absolute test off

@@ -84,7 +84,7 @@ void writeScansCsv(const std::string& path, const std::vector<raillomer::pipelin
   std::ofstream out(path);
   if (!out) throw raillomer::io::DataError(path, 0, "cannot create the file");
   out << "#timestamp [ns],registration,edge_features,plane_features,matched_edges,matched_planes,"
-         "planes_too_far,planes_grazing,correction_m,correction_deg,correction_x_b,correction_y_b,correction_z_b,sigma_x_b,sigma_y_b,sigma_z_b,nu_1,nu_2,nu_3,nu_4,nu_5,nu_6,degenerate_directions,rail_found\n";
+         "planes_too_far,planes_grazing,correction_m,correction_deg,correction_x_b,correction_y_b,correction_z_b,sigma_x_b,sigma_y_b,sigma_z_b,nu_1,nu_2,nu_3,nu_4,nu_5,nu_6,degenerate_directions,rail_found,weight_x_b,weight_y_b,weight_z_b\n";
   for (const auto& r : scans) {
     out << std::llround(r.t * 1e9) << ',' << raillomer::pipeline::registrationName(r.registration) << ','
         << r.edge_features << ',' << r.plane_features << ',' << r.matched_edges << ',' << r.matched_planes << ','
@@ -93,7 +93,9 @@ void writeScansCsv(const std::string& path, const std::vector<raillomer::pipelin
     for (int i = 0; i < 3; ++i) out << ',' << raillomer::io::formatDouble(r.correction_b(i));
     for (int i = 0; i < 3; ++i) out << ',' << raillomer::io::formatDouble(r.sigma_b(i));
     for (int i = 0; i < 6; ++i) out << ',' << raillomer::io::formatDouble(r.relative_eigenvalues(i));
-    out << ',' << r.degenerate_directions << ',' << (r.rail_found ? 1 : 0) << '\n';
+    out << ',' << r.degenerate_directions << ',' << (r.rail_found ? 1 : 0);
+    for (int i = 0; i < 3; ++i) out << ',' << raillomer::io::formatDouble(r.lidar_weight_b(i));
+    out << '\n';
   }
   if (!out) throw raillomer::io::DataError(path, 0, "write failed");
 }

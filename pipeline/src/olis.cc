@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <future>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -79,11 +80,17 @@ struct StateInfo {
 
 // Standard deviation of the position in B that a registration's information H ([dp, dtheta],
 // dp in W) claims: sqrt(diag(R^T [H^-1]_pp R)); zero when H is not positive definite.
-Eigen::Vector3d claimedPositionSigmaInB(const Eigen::Matrix<double, 6, 6>& H, const Eigen::Matrix3d& R_w_b) {
+// The position block of H^-1 (W), when H is positive definite.
+std::optional<Eigen::Matrix3d> positionCovarianceW(const Eigen::Matrix<double, 6, 6>& H) {
   const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(H);
-  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) return Eigen::Vector3d::Zero();
-  const Eigen::Matrix3d P_w = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity()).topLeftCorner<3, 3>();
-  return (R_w_b.transpose() * P_w * R_w_b).diagonal().cwiseMax(0.0).cwiseSqrt();
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) return std::nullopt;
+  return Eigen::Matrix3d(ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity()).topLeftCorner<3, 3>());
+}
+
+Eigen::Vector3d claimedPositionSigmaInB(const Eigen::Matrix<double, 6, 6>& H, const Eigen::Matrix3d& R_w_b) {
+  const std::optional<Eigen::Matrix3d> P_w = positionCovarianceW(H);
+  if (!P_w) return Eigen::Vector3d::Zero();
+  return (R_w_b.transpose() * *P_w * R_w_b).diagonal().cwiseMax(0.0).cwiseSqrt();
 }
 
 }  // namespace
@@ -142,6 +149,11 @@ struct Olis::Impl {
   void progress(double t);
 
   OlisConfig config;
+  // Scatter-matched weight of the window's edge/plane factors per axis of B (lidar.consistency_weight).
+  Eigen::Vector3d lidar_consistency = Eigen::Vector3d::Ones();  // running mean of (correction / claimed)^2
+  Eigen::Vector3d lidar_weight_b = Eigen::Vector3d::Ones();     // clamped, what the factors get
+  void updateConsistencyWeight(const Eigen::Vector3d& dp_w, const Eigen::Matrix<double, 6, 6>& H,
+                               const Eigen::Matrix3d& R_w_b);
   OlisRig rig;
   factors::ImuOdomParams params;
   factors::ImuOdomParams params_slip;  // params with the forward speed all but dropped
@@ -565,6 +577,29 @@ void Olis::Impl::keyframeAndMap(std::uint64_t k, const LidarResult& lr) {
   }
 }
 
+void Olis::Impl::updateConsistencyWeight(const Eigen::Vector3d& dp_w, const Eigen::Matrix<double, 6, 6>& H,
+                                         const Eigen::Matrix3d& R_w_b) {
+  const OlisLidarWeightConfig& wc = config.lidar.consistency_weight;
+  if (wc.mode == OlisLidarWeightConfig::Mode::kOff) return;
+  const std::optional<Eigen::Matrix3d> P = positionCovarianceW(H);
+  if (!P) return;
+  const Eigen::Matrix3d& P_w = *P;
+  Eigen::Vector3d z;
+  if (wc.mode == OlisLidarWeightConfig::Mode::kScalar) {
+    const Eigen::LDLT<Eigen::Matrix3d> lp(P_w);
+    if (lp.info() != Eigen::Success) return;
+    z.setConstant(dp_w.dot(lp.solve(dp_w)) / 3.0);
+  } else {
+    const Eigen::Vector3d dp_b = R_w_b.transpose() * dp_w;
+    const Eigen::Vector3d var_b = (R_w_b.transpose() * P_w * R_w_b).diagonal();
+    if (!(var_b.array() > 0.0).all()) return;
+    z = dp_b.cwiseAbs2().cwiseQuotient(var_b);
+  }
+  if (!z.allFinite()) return;
+  lidar_consistency += (z - lidar_consistency) / static_cast<double>(wc.window_frames);
+  lidar_weight_b = lidar_consistency.cwiseMax(1.0).cwiseMin(wc.max_weight);
+}
+
 void Olis::Impl::processFrame(const io::LidarFrame& f) {
   const auto t_frame = Clock::now();
   OlisFrameTiming timing;
@@ -663,6 +698,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       scan.registration = OlisScanReport::Registration::kOk;
       scan.relative_eigenvalues = dr.relative_eigenvalues;
       scan.sigma_b = claimedPositionSigmaInB(reg.information, T_pred.rotation());
+      updateConsistencyWeight(delta.head<3>(), reg.information, T_pred.rotation());
       scan.degenerate_directions = dr.num_degenerate;
       delta = dr.projectUpdate(delta);
       if (degenerate) ++stats.degenerate_frames;
@@ -718,11 +754,18 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       };
       thin(cs.edges, config.lidar.max_edge_factors);
       thin(cs.planes, config.lidar.max_plane_factors);
-      lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, config.lidar.registration.correspondence);
+      if (config.lidar.consistency_weight.mode == OlisLidarWeightConfig::Mode::kOff) {
+        lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, config.lidar.registration.correspondence);
+      } else {
+        const Eigen::Matrix3d R = T_init.rotation();
+        lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, config.lidar.registration.correspondence,
+                                                R * lidar_weight_b.asDiagonal() * R.transpose());
+      }
     }
   } else {
     ++stats.registration_failed;
   }
+  scan.lidar_weight_b = lidar_weight_b;
   timing.matching_ms += msSince(t0);
 
   // New state and its factors.

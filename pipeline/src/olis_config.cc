@@ -273,6 +273,16 @@ OlisConfig loadOlisConfig(const std::string& path) {
       d.finish();
       c.lidar.degeneracy.validate(path, "lidar.degeneracy");
     }
+    {
+      YamlSection w = s.section("consistency_weight");
+      const std::string mode = w.string("mode", {"off", "scalar", "per_axis"});
+      c.lidar.consistency_weight.mode = mode == "off"      ? OlisLidarWeightConfig::Mode::kOff
+                                        : mode == "scalar" ? OlisLidarWeightConfig::Mode::kScalar
+                                                           : OlisLidarWeightConfig::Mode::kPerAxis;
+      c.lidar.consistency_weight.window_frames = w.integer("window_frames", "an integer >= 1", 1);
+      c.lidar.consistency_weight.max_weight = w.number("max_weight", "a number >= 1", 1.0);
+      w.finish();
+    }
     s.finish();
     try {
       lidar::validate(c.lidar.registration);

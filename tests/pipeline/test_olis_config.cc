@@ -133,9 +133,41 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
     CHECK(e.key() == "lidar.features.plane_leaf_m");
     CHECK(e.line() == lineOf(text, "    plane_leaf_m: -0.6"));
   }
+  SECTION("LiDAR weight mode outside its choices") {
+    const std::string text = replaced(base, "    mode: scalar", "    mode: adaptive");
+    const std::string path = writeTemp("olis_weight_mode", text);
+    const ConfigError e = loadError(path);
+    CHECK(e.key() == "lidar.consistency_weight.mode");
+    CHECK(e.line() == lineOf(text, "    mode: adaptive"));
+  }
+  SECTION("LiDAR weight clamp below 1") {
+    const std::string text = replaced(base, "    max_weight: 10.0", "    max_weight: 0.5");
+    const std::string path = writeTemp("olis_weight_clamp", text);
+    const ConfigError e = loadError(path);
+    CHECK(e.key() == "lidar.consistency_weight.max_weight");
+    CHECK(e.line() == lineOf(text, "    max_weight: 0.5"));
+  }
   SECTION("missing file") {
     const ConfigError e = loadError("/nonexistent/olis.yaml");
     CHECK(e.file() == "/nonexistent/olis.yaml");
     CHECK(e.line() == 0);
+  }
+}
+
+TEST_CASE("the LiDAR weight keys load into the configuration", "[pipeline][olis]") {
+  using Mode = raillomer::pipeline::OlisLidarWeightConfig::Mode;
+  const std::string base = readText(kConfigDir + "/olis.yaml");
+  const OlisConfig shipped = loadOlisConfig(kConfigDir + "/olis.yaml");
+  CHECK(shipped.lidar.consistency_weight.mode == Mode::kScalar);
+  CHECK(shipped.lidar.consistency_weight.window_frames == 30);
+  CHECK(shipped.lidar.consistency_weight.max_weight == 10.0);
+  for (const auto& [name, mode] : {std::pair<std::string, Mode>{"off", Mode::kOff}, {"scalar", Mode::kScalar},
+                                   {"per_axis", Mode::kPerAxis}}) {
+    INFO("mode " << name);
+    std::string text = replaced(base, "    mode: scalar", "    mode: " + name);
+    text = replaced(text, "    window_frames: 30", "    window_frames: 7");
+    const OlisConfig c = loadOlisConfig(writeTemp("olis_weight_" + name, text));
+    CHECK(c.lidar.consistency_weight.mode == mode);
+    CHECK(c.lidar.consistency_weight.window_frames == 7);
   }
 }

@@ -208,6 +208,58 @@ TEST_CASE("OLIS on a short simulated run tracks the ground truth and the ablatio
   CHECK(no_odom.ate.translation_m.rmse < 0.2);  // IMU + LiDAR only: looser (feature-poor open line)
 }
 
+TEST_CASE("the scatter-matched LiDAR weight is the clamped running mean of the reported corrections",
+          "[pipeline][olis]") {
+  using Mode = raillomer::pipeline::OlisLidarWeightConfig::Mode;
+  using Reg = raillomer::pipeline::OlisScanReport::Registration;
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  config.lidar.consistency_weight.mode = Mode::kOff;
+  const RunResult off = run(config);
+  for (const auto& r : off.stats.scans) REQUIRE(r.lidar_weight_b == Eigen::Vector3d::Ones());
+
+  config.lidar.consistency_weight.mode = Mode::kPerAxis;
+  config.lidar.consistency_weight.window_frames = 10;
+  config.lidar.consistency_weight.max_weight = 4.0;
+  const RunResult axis = run(config);
+  INFO("per axis: ATE rmse " << axis.ate.translation_m.rmse << " m");
+  // Replayed from the report: each accepted frame adds (correction / claimed sigma)^2 per axis of
+  // B to a running mean over window_frames; the weight is that mean clamped to [1, max_weight].
+  Eigen::Vector3d mean = Eigen::Vector3d::Ones();
+  int above_one = 0;
+  for (const auto& r : axis.stats.scans) {
+    INFO("scan at t = " << r.t);
+    if (r.registration == Reg::kOk) {
+      REQUIRE((r.sigma_b.array() > 0.0).all());
+      const Eigen::Vector3d z = r.correction_b.cwiseQuotient(r.sigma_b).cwiseAbs2();
+      mean += (z - mean) / 10.0;
+    }
+    const Eigen::Vector3d expected = mean.cwiseMax(1.0).cwiseMin(4.0);
+    for (int i = 0; i < 3; ++i) {
+      // Relative 1e-9: the report's sigma is the square root of the variance used, squared back.
+      CHECK(r.lidar_weight_b(i) == Approx(expected(i)).epsilon(1e-9));
+      CHECK(r.lidar_weight_b(i) >= 1.0);
+      CHECK(r.lidar_weight_b(i) <= 4.0);
+    }
+    if (r.lidar_weight_b.maxCoeff() > 1.0 + 1e-6) ++above_one;
+  }
+  // The registrations scatter more than they claim on some axis (else the weight tests nothing).
+  CHECK(above_one > 10);
+  // The factors change, so does the estimate; it still tracks (the run test's bound).
+  REQUIRE(axis.states.size() == off.states.size());
+  CHECK(axis.states.back().T_w_b.translation() != off.states.back().T_w_b.translation());
+  CHECK(axis.ate.translation_m.rmse < 0.1);
+
+  config.lidar.consistency_weight.mode = Mode::kScalar;
+  const RunResult scalar = run(config);
+  for (const auto& r : scalar.stats.scans) {
+    CHECK(r.lidar_weight_b(1) == r.lidar_weight_b(0));
+    CHECK(r.lidar_weight_b(2) == r.lidar_weight_b(0));
+    CHECK(r.lidar_weight_b(0) >= 1.0);
+    CHECK(r.lidar_weight_b(0) <= 4.0);
+  }
+  CHECK(scalar.ate.translation_m.rmse < 0.1);
+}
+
 TEST_CASE("OLIS takes the LiDAR slot rate from the calibration when it states one, else from the config",
           "[pipeline][olis]") {
   OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");

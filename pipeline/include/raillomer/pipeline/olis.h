@@ -120,6 +120,10 @@ struct OlisScanReport {
   Eigen::Matrix<double, 6, 1> relative_eigenvalues = Eigen::Matrix<double, 6, 1>::Zero();
   int degenerate_directions = 0;
   bool rail_found = false;
+  // The variance weight per axis of B in force after this frame: what its edge/plane factors
+  // got, when it used them (lidar.consistency_weight; 1 when it is off or before the first
+  // accepted frame). In kScalar mode the three are equal.
+  Eigen::Vector3d lidar_weight_b = Eigen::Vector3d::Ones();
 };
 const char* registrationName(OlisScanReport::Registration r);
 

@@ -65,6 +65,24 @@ struct OlisMapConfig {
   bool write_in_background = true;
 };
 
+// Scatter-matched weight of the window's edge/plane factors. The registration's information
+// treats its hundreds of point residuals as independent; they are not (scan and map share the
+// surface, its sampling and the deskew), so it over-claims, by a factor that depends on the
+// scene: the accepted corrections from the prediction scatter 2-6x more in variance in open
+// country than the information says, and about as it says in towns (benchmarks/RESULTS.md).
+// The weight w is a running mean of the squared correction over its claimed variance; the
+// frame's factors get sigma sqrt(w) (clamped to [1, max_weight]).
+struct OlisLidarWeightConfig {
+  // kOff: the configured sigmas. kScalar: one w from the Mahalanobis distance of the position
+  // correction, d^2 / 3. kPerAxis: one w per axis of B (along, lateral, vertical) from that
+  // axis's squared correction over its marginal variance; a factor's weight is its normal's
+  // (an edge's residual plane's) mean over the axes (lidar::makeLidarFactors).
+  enum class Mode { kOff, kScalar, kPerAxis };
+  Mode mode = Mode::kOff;
+  int window_frames = 30;    // the running mean's time constant, accepted frames (count)
+  double max_weight = 10.0;  // upper clamp of w (count); the lower one is 1 (never more than claimed)
+};
+
 struct OlisLidarConfig {
   lidar::PreprocessConfig preprocess;
   lidar::MotionModelConfig deskew;
@@ -90,6 +108,7 @@ struct OlisLidarConfig {
   // Registration information eigen-directions below degeneracy.min_eigenvalue are degenerate:
   // the pose keeps the IMU/odometer prediction along them (lidar/degeneracy.h).
   lidar::DegeneracyConfig degeneracy;
+  OlisLidarWeightConfig consistency_weight;
 };
 
 struct OlisRailConfig {
