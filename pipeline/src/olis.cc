@@ -78,17 +78,17 @@ struct StateInfo {
   std::vector<float> intensity;
 };
 
-// Standard deviation of the position in B that a registration's information H ([dp, dtheta],
-// dp in W) claims: sqrt(diag(R^T [H^-1]_pp R)); zero when H is not positive definite.
-// The position block of H^-1 (W), when H is positive definite.
+// The position block [H^-1]_pp (W) of a registration's information H ([dp, dtheta], dp in W),
+// when H is positive definite.
 std::optional<Eigen::Matrix3d> positionCovarianceW(const Eigen::Matrix<double, 6, 6>& H) {
   const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(H);
   if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) return std::nullopt;
   return Eigen::Matrix3d(ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity()).topLeftCorner<3, 3>());
 }
 
-Eigen::Vector3d claimedPositionSigmaInB(const Eigen::Matrix<double, 6, 6>& H, const Eigen::Matrix3d& R_w_b) {
-  const std::optional<Eigen::Matrix3d> P_w = positionCovarianceW(H);
+// Standard deviation of the position in B that covariance claims: sqrt(diag(R^T P_w R)); zero
+// without one (H not positive definite).
+Eigen::Vector3d claimedPositionSigmaInB(const std::optional<Eigen::Matrix3d>& P_w, const Eigen::Matrix3d& R_w_b) {
   if (!P_w) return Eigen::Vector3d::Zero();
   return (R_w_b.transpose() * *P_w * R_w_b).diagonal().cwiseMax(0.0).cwiseSqrt();
 }
@@ -152,7 +152,7 @@ struct Olis::Impl {
   // Scatter-matched weight of the window's edge/plane factors per axis of B (lidar.consistency_weight).
   Eigen::Vector3d lidar_consistency = Eigen::Vector3d::Ones();  // running mean of (correction / claimed)^2
   Eigen::Vector3d lidar_weight_b = Eigen::Vector3d::Ones();     // clamped, what the factors get
-  void updateConsistencyWeight(const Eigen::Vector3d& dp_w, const Eigen::Matrix<double, 6, 6>& H,
+  void updateConsistencyWeight(const Eigen::Vector3d& dp_w, const std::optional<Eigen::Matrix3d>& P_w,
                                const Eigen::Matrix3d& R_w_b);
   OlisRig rig;
   factors::ImuOdomParams params;
@@ -577,21 +577,19 @@ void Olis::Impl::keyframeAndMap(std::uint64_t k, const LidarResult& lr) {
   }
 }
 
-void Olis::Impl::updateConsistencyWeight(const Eigen::Vector3d& dp_w, const Eigen::Matrix<double, 6, 6>& H,
+// dp_w: the accepted correction's translation; P_w: its claimed covariance (positionCovarianceW).
+void Olis::Impl::updateConsistencyWeight(const Eigen::Vector3d& dp_w, const std::optional<Eigen::Matrix3d>& P_w,
                                          const Eigen::Matrix3d& R_w_b) {
   const OlisLidarWeightConfig& wc = config.lidar.consistency_weight;
-  if (wc.mode == OlisLidarWeightConfig::Mode::kOff) return;
-  const std::optional<Eigen::Matrix3d> P = positionCovarianceW(H);
-  if (!P) return;
-  const Eigen::Matrix3d& P_w = *P;
+  if (wc.mode == OlisLidarWeightConfig::Mode::kOff || !P_w) return;
   Eigen::Vector3d z;
   if (wc.mode == OlisLidarWeightConfig::Mode::kScalar) {
-    const Eigen::LDLT<Eigen::Matrix3d> lp(P_w);
+    const Eigen::LDLT<Eigen::Matrix3d> lp(*P_w);
     if (lp.info() != Eigen::Success) return;
     z.setConstant(dp_w.dot(lp.solve(dp_w)) / 3.0);
   } else {
     const Eigen::Vector3d dp_b = R_w_b.transpose() * dp_w;
-    const Eigen::Vector3d var_b = (R_w_b.transpose() * P_w * R_w_b).diagonal();
+    const Eigen::Vector3d var_b = (R_w_b.transpose() * *P_w * R_w_b).diagonal();
     if (!(var_b.array() > 0.0).all()) return;
     z = dp_b.cwiseAbs2().cwiseQuotient(var_b);
   }
@@ -697,8 +695,9 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       const bool degenerate = dr.isDegenerate();
       scan.registration = OlisScanReport::Registration::kOk;
       scan.relative_eigenvalues = dr.relative_eigenvalues;
-      scan.sigma_b = claimedPositionSigmaInB(reg.information, T_pred.rotation());
-      updateConsistencyWeight(delta.head<3>(), reg.information, T_pred.rotation());
+      const std::optional<Eigen::Matrix3d> P_w = positionCovarianceW(reg.information);  // one LDLT for both
+      scan.sigma_b = claimedPositionSigmaInB(P_w, T_pred.rotation());
+      updateConsistencyWeight(delta.head<3>(), P_w, T_pred.rotation());
       scan.degenerate_directions = dr.num_degenerate;
       delta = dr.projectUpdate(delta);
       if (degenerate) ++stats.degenerate_frames;
