@@ -6,6 +6,8 @@
 //
 //   kitti_oxts_fusion [--config FILE] [--data DIR] [--fix-interval-s S (10)] [--outage-s S (60)]
 //                     [--outage-centre-s S (s after t0; default the middle of the drive)]
+//                     [--gap-bridge hermite|linear (hermite)]
+//                     diagnostics of the bridge: [--slope-samples N (2)] [--hermite-accel 0|1 (0)]
 //
 // Initialization: the first keyframe starts from the OXTS state at the first frame with a GPS
 // solution (frames 0-13 are filled in), with the prior sigmas of the rig file. Errors are
@@ -25,6 +27,7 @@
 #include "raillomer/factors/preintegrated_imu_odom.h"
 #include "raillomer/graph/errors.h"
 #include "raillomer/io/errors.h"
+#include "raillomer/io/gap_bridge.h"
 #include "raillomer/io/kitti_oxts.h"
 #include "raillomer/pipeline/inertial_gnss.h"
 
@@ -92,7 +95,8 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i)
     if (std::strcmp(argv[i], "--help") == 0) {
       std::printf("usage: kitti_oxts_fusion [--config FILE] [--data DIR] [--fix-interval-s S (10)] [--outage-s S (60)]\n"
-                  "  [--outage-centre-s S (s after t0; default: the middle of the drive)]\n"
+                  "  [--outage-centre-s S (s after t0; default: the middle of the drive)] [--gap-bridge hermite|linear]\n"
+                  "  diagnostics of the bridge: [--slope-samples N (2)] [--hermite-accel 0|1 (0)]\n"
                   "  default config %s/rigs/kitti_0027.yaml\n  default data %s/kitti_raw_2011_10_03_drive_0027_oxts_sync\n",
                   RAILLOMER_CONFIG_DIR, RAILLOMER_SHARED_DATA);
       return 0;
@@ -103,6 +107,11 @@ int main(int argc, char** argv) {
       argc, argv, "--data", (std::string(RAILLOMER_SHARED_DATA) + "/kitti_raw_2011_10_03_drive_0027_oxts_sync").c_str());
   const double fix_interval_s = std::atof(stringArg(argc, argv, "--fix-interval-s", "10"));
   const double outage_s = std::atof(stringArg(argc, argv, "--outage-s", "60"));
+  const std::string gap_bridge = stringArg(argc, argv, "--gap-bridge", "hermite");
+  if (gap_bridge != "hermite" && gap_bridge != "linear") {
+    std::fprintf(stderr, "kitti_oxts_fusion: --gap-bridge must be hermite or linear, got '%s'\n", gap_bridge.c_str());
+    return 2;
+  }
   if (!(fix_interval_s > 0.0) || outage_s < 0.0) {
     std::fprintf(stderr, "kitti_oxts_fusion: --fix-interval-s must be > 0 and --outage-s >= 0\n");
     return 2;
@@ -128,8 +137,9 @@ int main(int argc, char** argv) {
   std::vector<io::ImuSample> imu;
   std::vector<io::OdometerSample> odo;
   // Filled-in frames (mode -1) are not measurements (SOURCE.md check 3): they are left out of
-  // the IMU and odometer streams, and the preintegration bridges the gap between the measured
-  // samples around them (one trapezoid step over up to 1.6 s).
+  // the IMU and odometer streams. --gap-bridge hermite (default) fills each gap with synthetic
+  // samples on the cubic Hermite through the measured samples around it and their neighbours'
+  // slopes (io/gap_bridge.h); linear leaves one trapezoid step over up to 1.6 s.
   int masked = 0;
   for (const auto& f : log.frames) {
     if (f.anyFilledIn()) {
@@ -138,6 +148,14 @@ int main(int argc, char** argv) {
     }
     imu.push_back(io::kittiOxtsImu(f));
     odo.push_back(io::kittiOxtsForwardSpeed(f));
+  }
+  io::GapBridgeReport bridged;
+  if (gap_bridge == "hermite") {
+    io::GapBridgeOptions bo;  // a gap: a step > 0.15 s (the stamps are 0.08-0.12 s apart)
+    bo.slope_samples = std::atoi(stringArg(argc, argv, "--slope-samples", "2"));
+    bo.hermite_accel = std::atoi(stringArg(argc, argv, "--hermite-accel", "0")) != 0;
+    imu = io::bridgeImuGaps(imu, bo, &bridged);
+    odo = io::bridgeOdometerGaps(odo, bo);
   }
   size_t s0 = 0;
   while (s0 < n && (log.frames[s0].anyFilledIn() || log.frames[s0].oxts.posmode <= 0)) ++s0;
@@ -225,8 +243,11 @@ int main(int argc, char** argv) {
               "OXTS state at frame %zu\n",
               s0, n - 1, t_end - t0, ref.pathLength(t0, t_end), rig.keyframe_interval_s, rig.window_keyframes, s0);
   std::printf("  fixes: one every %.0f s (%zu); outage [%.1f, %.1f] s after t0 (%.1f m driven); %d filled-in frames "
-              "masked out of the IMU/odometer streams and the reference\n\n", fix_interval_s,
+              "masked out of the IMU/odometer streams and the reference\n", fix_interval_s,
               fix_frames.size(), out_a - t0, out_b - t0, outage_s > 0 ? ref.pathLength(out_a, out_b) : 0.0, masked);
+  std::printf("  gap bridge: %s (%d gaps, %.1f s, %d synthetic IMU samples%s)\n\n", gap_bridge.c_str(), bridged.gaps,
+              bridged.bridged_s, bridged.samples_added,
+              gap_bridge == "hermite" ? "; gyro and speed on the Hermite, accelerometer on the straight line" : "");
 
   struct Config {
     const char* name;

@@ -1,6 +1,6 @@
 # io and eval tests. Unit tests need no data; data tests read ../shared/data (skipped if absent).
 raillomer_add_test(test_io
-  SOURCES test_dataset_roundtrip.cc test_dataset_errors.cc test_calibration_yaml.cc test_tum.cc
+  SOURCES test_dataset_roundtrip.cc test_dataset_errors.cc test_calibration_yaml.cc test_tum.cc test_gap_bridge.cc
           test_lidar_images.cc
   DEPS raillomer::io LABELS io)
 # Interoperability of our PCD / PNG files with PCL and OpenCV (own executable: only it pays for

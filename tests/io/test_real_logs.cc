@@ -16,6 +16,7 @@
 #include "raillomer/io/comma2k19.h"
 #include "raillomer/io/errors.h"
 #include "raillomer/io/euroc.h"
+#include "raillomer/io/gap_bridge.h"
 #include "raillomer/io/geodesy.h"
 #include "raillomer/io/kitti_oxts.h"
 #include "raillomer/io/tum.h"
@@ -867,4 +868,40 @@ TEST_CASE("KITTI OXTS reader names the file and line of a corrupted copy", "[io]
   copyFrames(3);
   std::filesystem::copy_file(src + "/data/0000000003.txt", d + "/data/0000000003.txt");
   requireDataError([&] { io::readKittiOxts(d); }, d + "/data/0000000003.txt", 0, "without a timestamp");
+}
+
+TEST_CASE("KITTI OXTS 0027: the Hermite gap bridge of the gyro gets the heading through the filled-in turn",
+          "[io][data]") {
+  // Frames 2115-2129 are filled in (masked) in the middle of a turn; the OXTS yaw changes by
+  // 52.61 deg from frame 2114 to 2130 (1.67 s). Integrated body yaw rate across the gap: one
+  // trapezoid step between the measured ends gives 43.54 deg (the rate peaks inside the gap); the
+  // bridge's samples, 53.9 deg. The bound (2 deg) covers the bridge's 1.4 deg: the end slopes are
+  // one-sided differences of a 10 Hz INS output, and roll/pitch turn the body z off the vertical.
+  const auto log = io::readKittiOxts(test::dataPath(kKittiOxts));
+  std::vector<io::ImuSample> imu;
+  for (std::size_t i = 2100; i <= 2145; ++i) {
+    if (log.frames[i].anyFilledIn()) continue;
+    imu.push_back(io::kittiOxtsImu(log.frames[i]));
+  }
+  const double ta = log.frames[2114].t, tb = log.frames[2130].t;
+  REQUIRE(log.frames[2114].anyFilledIn() == false);
+  REQUIRE(log.frames[2115].anyFilledIn());
+  REQUIRE(log.frames[2129].anyFilledIn());
+  REQUIRE(log.frames[2130].anyFilledIn() == false);
+  const double yaw_change = (log.frames[2130].oxts.yaw_rad - log.frames[2114].oxts.yaw_rad) * 180.0 / M_PI;
+  CHECK(yaw_change == Approx(52.61).margin(0.01));
+  auto integrate = [&](const std::vector<io::ImuSample>& v) {
+    double sum = 0.0;
+    for (std::size_t i = 1; i < v.size(); ++i)
+      if (v[i - 1].t >= ta - 1e-6 && v[i].t <= tb + 1e-6) sum += 0.5 * (v[i].gyro_b.z() + v[i - 1].gyro_b.z()) * (v[i].t - v[i - 1].t);
+    return sum * 180.0 / M_PI;
+  };
+  io::GapBridgeReport rep;
+  const auto bridged = io::bridgeImuGaps(imu, io::GapBridgeOptions(), &rep);
+  CHECK(rep.gaps == 1);
+  CHECK(rep.samples_added == 16);  // 1.67 s in steps of at most 0.1 s
+  const double linear = integrate(imu), hermite = integrate(bridged);
+  INFO("OXTS yaw change " << yaw_change << " deg; trapezoid " << linear << " deg; bridged " << hermite << " deg");
+  CHECK(std::abs(linear - yaw_change) > 8.0);
+  CHECK(std::abs(hermite - yaw_change) < 2.0);
 }
