@@ -60,6 +60,8 @@ init:
 keyframes:
   min_translation_m: 1.0         # new map keyframe after 1 m of travel ...
   min_rotation_deg: 2.0          # ... or 2 deg of turn since the last one
+  rest_interval_s: 0.0           # standing: a frame every N s joins the map at the last keyframe's pose; off:
+                                 # 0.5 fixed the start's registrations but sent sim-hq-long off (RESULTS, OLIS)
 
 map:
   local_map:

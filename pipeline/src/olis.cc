@@ -124,6 +124,7 @@ struct Olis::Impl {
 
   // Sensor access.
   double speedAt(double t) const;
+  bool standing(double t0, double t1, const Eigen::Vector3d& v_w_t1) const;
   ImuOdoSample sampleAt(double t) const;  // IMU (interpolated) + speed at t
   std::vector<io::ImuSample> imuSpan(double t0, double t1) const;
   std::vector<io::OdometerSample> odoSpan(double t0, double t1) const;
@@ -174,6 +175,8 @@ struct Olis::Impl {
   bool is_initialized = false;
   std::uint64_t last_id = 0;
   Eigen::Isometry3d last_keyframe_pose = Eigen::Isometry3d::Identity();
+  double last_keyframe_t = 0.0;
+  bool stood_since_keyframe = false;  // every frame since the last keyframe (and it) was standing
   bool prev_rail_valid = false;
   rail::RailDetection prev_rail;
 
@@ -317,6 +320,26 @@ void Olis::Impl::trimBuffers() {
   t_keep -= 0.05;  // s: a few IMU periods and one odometer period before
   while (imu.size() > 2 && imu[1].t < t_keep) imu.pop_front();
   while (odom.size() > 2 && odom[1].t < t_keep) odom.pop_front();
+}
+
+// The vehicle stands through [t0, t1]: the mean odometer speed magnitude over the samples in
+// it (and the one before) below init.stationary_speed_mps; without the odometer, the estimated
+// speed at t1 below it. The mean, not every sample: an odometer whose white noise reaches the
+// threshold (the simulator's 0.02 m/s per sample against 0.05 m/s) would otherwise break a
+// standstill into pieces every few frames; over a 0.1 s frame its mean is good to ~0.006 m/s.
+bool Olis::Impl::standing(double t0, double t1, const Eigen::Vector3d& v_w_t1) const {
+  const double thr = config.init.stationary_speed_mps;
+  if (!odo) return v_w_t1.norm() < thr;
+  auto it = std::lower_bound(odom.begin(), odom.end(), t0,
+                             [](const io::OdometerSample& s, double x) { return s.t < x; });
+  if (it != odom.begin()) --it;
+  double sum = 0.0;
+  int n = 0;
+  for (; it != odom.end() && it->t <= t1 + kSameTimeS; ++it) {
+    sum += std::abs(it->speed);
+    ++n;
+  }
+  return n > 0 && sum / n < thr;
 }
 
 double Olis::Impl::speedAt(double t) const {
@@ -551,16 +574,33 @@ bool Olis::Impl::initialize(const io::LidarFrame& f) {
 void Olis::Impl::keyframeAndMap(std::uint64_t k, const LidarResult& lr) {
   const Eigen::Isometry3d T_w_b = window->values().pose(X(k));
   StateInfo& si = info.at(k);
+  // Standing through this frame (the first state: through the frame that ends at it).
+  const double t_prev = k != 0 ? info.at(k - 1).t : si.t - 0.1;
+  const bool stands = config.keyframes.rest_interval_s > 0.0 && standing(t_prev, si.t, window->values().vector(V(k)));
+  bool anchored = false;
   if (k != 0) {
     const Eigen::Isometry3d d = last_keyframe_pose.inverse() * T_w_b;
     const double angle = Eigen::AngleAxisd(d.rotation()).angle();
     si.keyframe = d.translation().norm() > config.keyframes.min_translation_m ||
                   angle > config.keyframes.min_rotation_deg * kDegToRad;
+    if (!si.keyframe && stands && si.t - last_keyframe_t > config.keyframes.rest_interval_s - kSameTimeS) {
+      si.keyframe = true;
+      // At the last keyframe's pose when the vehicle has stood since that keyframe: at the
+      // estimate, the frame would carry the estimate's drift at rest (the yaw from the gyro bias
+      // error) into the map, which then follows the drift instead of exposing it. Otherwise (it
+      // stopped within min_translation_m of a keyframe taken in motion) at the estimate, which
+      // becomes the pose later frames of this stop join at.
+      anchored = stood_since_keyframe;
+    }
   }
+  stood_since_keyframe = stood_since_keyframe && stands;
   if (!si.keyframe) return;
   ++stats.keyframes;
-  last_keyframe_pose = T_w_b;
-  const Eigen::Isometry3d T_w_l = T_w_b * T_b_l;
+  const Eigen::Isometry3d T_map = anchored ? last_keyframe_pose : T_w_b;
+  last_keyframe_pose = T_map;
+  last_keyframe_t = si.t;
+  stood_since_keyframe = stands;
+  const Eigen::Isometry3d T_w_l = T_map * T_b_l;
   std::vector<Eigen::Vector3d> ew, pw;
   ew.reserve(lr.edges_l.size());
   pw.reserve(lr.planes_l.size());

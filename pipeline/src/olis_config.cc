@@ -238,6 +238,7 @@ OlisConfig loadOlisConfig(const std::string& path) {
     YamlSection s = root.section("keyframes");
     c.keyframes.min_translation_m = s.positive("min_translation_m", "m");
     c.keyframes.min_rotation_deg = s.positive("min_rotation_deg", "deg");
+    c.keyframes.rest_interval_s = s.nonNegative("rest_interval_s", "s; 0 = off");
     s.finish();
   }
   {

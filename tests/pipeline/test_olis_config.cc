@@ -147,6 +147,13 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
     CHECK(e.key() == "lidar.consistency_weight.max_weight");
     CHECK(e.line() == lineOf(text, "    max_weight: 0.5"));
   }
+  SECTION("negative rest keyframe interval") {
+    const std::string text = replaced(base, "  rest_interval_s: 0.0", "  rest_interval_s: -0.5");
+    const std::string path = writeTemp("olis_rest_interval", text);
+    const ConfigError e = loadError(path);
+    CHECK(e.key() == "keyframes.rest_interval_s");
+    CHECK(e.line() == lineOf(text, "  rest_interval_s: -0.5"));
+  }
   SECTION("missing file") {
     const ConfigError e = loadError("/nonexistent/olis.yaml");
     CHECK(e.file() == "/nonexistent/olis.yaml");

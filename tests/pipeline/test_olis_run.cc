@@ -276,3 +276,46 @@ TEST_CASE("OLIS takes the LiDAR slot rate from the calibration when it states on
   CHECK_FALSE(olis.stats().slot_rate_from_calibration);
   CHECK(olis.stats().lidar_slot_rate_hz == 123456.0);
 }
+
+TEST_CASE("standing frames join the map every keyframes.rest_interval_s while the vehicle stands",
+          "[pipeline][olis]") {
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  REQUIRE(config.keyframes.rest_interval_s == 0.0);  // shipped off (RESULTS: mixed, one divergence)
+  // The recording stands for ~2.3 s. With a 1 s initializer span the first state is at ~1.1 s,
+  // so ~1.2 s of standing is left after it (the shipped 2 s span ends just when the train sets off).
+  config.init.duration_s = 1.0;
+  config.keyframes.rest_interval_s = 0.0;
+  const RunResult off = run(config);
+  config.keyframes.rest_interval_s = 0.2;
+  const RunResult rest = run(config);
+  // End of the standing span from the ground truth: the last pose within 1 mm of the first.
+  const auto& truth = recording().truth;
+  double t_stand = truth.front().t;
+  for (const auto& p : truth) {
+    if ((p.p - truth.front().p).norm() > 1e-3) break;
+    t_stand = p.t;
+  }
+  REQUIRE(t_stand > 1.6);
+  auto standingKeyframes = [&](const RunResult& r) {
+    std::vector<double> t;
+    for (const auto& s : r.states)
+      if (s.keyframe && s.t <= t_stand) t.push_back(s.t);
+    return t;
+  };
+  const std::vector<double> k_off = standingKeyframes(off), k_rest = standingKeyframes(rest);
+  INFO("standing until " << t_stand << " s; keyframes in it: " << k_off.size() << " without, " << k_rest.size()
+                         << " with rest_interval_s = 0.2");
+  // Without it only the first state is a keyframe while standing (the motion criteria see no
+  // motion); with it one every 0.2 s (the frame's mean odometer speed below
+  // init.stationary_speed_mps; 0.1 s frames, so every second frame): 1 + 5 in the ~1.2 s.
+  CHECK(k_off.size() == 1);
+  REQUIRE(k_rest.size() >= 5);
+  for (std::size_t i = 1; i < k_rest.size(); ++i) CHECK(k_rest[i] - k_rest[i - 1] == Approx(0.2).margin(1e-6));
+  // The first keyframe is the same state; afterwards the runs differ (the map does).
+  CHECK(k_rest.front() == k_off.front());
+  REQUIRE(rest.states.size() == off.states.size());
+  CHECK(rest.stats.keyframes > off.stats.keyframes);
+  // Both track (the run test's bound).
+  CHECK(off.ate.translation_m.rmse < 0.1);
+  CHECK(rest.ate.translation_m.rmse < 0.1);
+}

@@ -35,7 +35,8 @@
 //  6. marginalization of the oldest state when the window is full; its estimate then is final.
 // Keyframes: when the optimized pose moved > keyframes.min_translation_m or turned >
 // keyframes.min_rotation_deg since the last keyframe, the frame's features enter the local map
-// (in W at the optimized pose); the local map keeps the last map.local_map.max_keyframes
+// (in W at the optimized pose; while standing, every keyframes.rest_interval_s at the last
+// keyframe's pose); the local map keeps the last map.local_map.max_keyframes
 // keyframes (bounded). The keyframe's deskewed points enter the output voxel map when the
 // keyframe leaves the window (at its final estimate); see olis_map.h for the memory bound.
 //

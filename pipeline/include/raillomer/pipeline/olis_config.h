@@ -51,6 +51,12 @@ struct OlisInitConfig {
 struct OlisKeyframeConfig {
   double min_translation_m = 1.0;   // a frame becomes a map keyframe after moving this far...
   double min_rotation_deg = 5.0;    // ...or turning this much since the last keyframe
+  // While the vehicle stands (the frame's mean odometer speed magnitude below
+  // init.stationary_speed_mps), a frame joins the map this long after the last keyframe, at that
+  // keyframe's pose when the vehicle has stood since it, s (0 = off, the shipped value: RESULTS).
+  // At rest the motion criteria add nothing, and the map would stay one frame of the
+  // non-repetitive scan pattern: too sparse to register against when the vehicle sets off.
+  double rest_interval_s = 0.0;
 };
 
 struct OlisMapConfig {
