@@ -21,6 +21,7 @@
 #include <cstring>
 #include <numeric>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -154,8 +155,13 @@ int main(int argc, char** argv) {
     io::GapBridgeOptions bo;  // a gap: a step > 0.15 s (the stamps are 0.08-0.12 s apart)
     bo.slope_samples = std::atoi(stringArg(argc, argv, "--slope-samples", "2"));
     bo.hermite_accel = std::atoi(stringArg(argc, argv, "--hermite-accel", "0")) != 0;
-    imu = io::bridgeImuGaps(imu, bo, &bridged);
-    odo = io::bridgeOdometerGaps(odo, bo);
+    try {
+      imu = io::bridgeImuGaps(imu, bo, &bridged);
+      odo = io::bridgeOdometerGaps(odo, bo);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "kitti_oxts_fusion: %s\n", e.what());
+      return 2;
+    }
   }
   size_t s0 = 0;
   while (s0 < n && (log.frames[s0].anyFilledIn() || log.frames[s0].oxts.posmode <= 0)) ++s0;
