@@ -145,12 +145,18 @@ void MotionModel::deskewInPlace(double frame_t, std::vector<io::LidarPoint>* poi
   const Eigen::Matrix3d R_a = T_lref_b0.linear(), R_c = T_b_l_.linear();
   const Eigen::Vector3d t_a = T_lref_b0.translation(), t_c = T_b_l_.translation();
   const bool moving = knot_t_.size() > 1;
+  const std::size_t last = knot_t_.size() - 1;
+  std::size_t k = 1;  // knot interval of the previous point: frames come (nearly) in time order
   for (io::LidarPoint& p : *points) {
     Eigen::Vector3d q_b = R_c * Eigen::Vector3d(p.x, p.y, p.z) + t_c;
     if (moving) {
       const double t = std::clamp(frame_t + double(p.time_offset_s), t_begin_, t_end_);
-      std::size_t k = static_cast<std::size_t>(std::upper_bound(knot_t_.begin(), knot_t_.end(), t) - knot_t_.begin());
-      k = std::clamp<std::size_t>(k, 1, knot_t_.size() - 1);
+      // The interval upper_bound picks (first knot after t, clamped to [1, last]); the previous
+      // point's when it still holds, which saves the search for most points.
+      if (!((k == 1 || knot_t_[k - 1] <= t) && (k == last || t < knot_t_[k]))) {
+        k = static_cast<std::size_t>(std::upper_bound(knot_t_.begin(), knot_t_.end(), t) - knot_t_.begin());
+        k = std::clamp<std::size_t>(k, 1, last);
+      }
       const double alpha = (t - knot_t_[k - 1]) / (knot_t_[k] - knot_t_[k - 1]);
       q_b = slerpKnots(k, alpha).toRotationMatrix() * q_b;
       if (!rotation_only_) q_b += (1.0 - alpha) * knot_p_[k - 1] + alpha * knot_p_[k];

@@ -1,8 +1,11 @@
 // Deskewing: a sensor moving with a known constant twist (30 m/s along the track, yawing and
 // pitching) scans a static room; every point measured in L(t_i) is taken to L(t_end) with the
 // IMU/odometer motion model and compared with the exact answer from the true trajectory.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <random>
+#include <vector>
 
 #include "raillomer/graph/so3.h"
 #include "raillomer/lidar/deskew.h"
@@ -233,4 +236,40 @@ TEST_CASE("deskewing a frame equals T_lref_l applied point by point, for both re
       CHECK(max_m < 1e-5);
     }
   }
+}
+
+TEST_CASE("deskewing does not depend on the order of the points in time", "[lidar][deskew]") {
+  // The per-point knot interval is carried over from the previous point when it still holds:
+  // points in any order (a Livox-type frame is only nearly in time order, merged frames are not)
+  // must get exactly the transform of the points in time order.
+  Setup s;
+  const PreprocessedFrame pre = preprocess(s.frame, PreprocessConfig{});
+  REQUIRE(pre.points.size() > 1000);
+  MotionModelConfig mc;
+  const MotionModel model(bodySamplesFromImuOdometer(s.imu(400.0), s.odometer(100.0), s.gyro_bias_b, s.odom_scale,
+                                                     s.T_b_o, mc.max_extrapolation_s),
+                          s.tBegin(), s.tEnd(), s.T_b_l, mc);
+  PreprocessedFrame sorted = pre, shuffled = pre;
+  std::stable_sort(sorted.points.begin(), sorted.points.end(),
+                   [](const io::LidarPoint& a, const io::LidarPoint& b) { return a.time_offset_s < b.time_offset_s; });
+  shuffled.points = sorted.points;
+  std::vector<std::size_t> perm(shuffled.points.size());
+  for (std::size_t i = 0; i < perm.size(); ++i) perm[i] = i;
+  std::mt19937 rng(7);
+  std::shuffle(perm.begin(), perm.end(), rng);
+  for (std::size_t i = 0; i < perm.size(); ++i) shuffled.points[i] = sorted.points[perm[i]];
+  // Points beyond both ends of the model span (clamped to its first and last interval).
+  shuffled.points[0].time_offset_s = -1.0f;
+  shuffled.points[1].time_offset_s = 10.0f;
+  sorted.points[perm[0]].time_offset_s = -1.0f;
+  sorted.points[perm[1]].time_offset_s = 10.0f;
+  const PreprocessedFrame a = deskew(sorted, model), b = deskew(shuffled, model);
+  REQUIRE(a.points.size() == b.points.size());
+  int differing = 0;
+  for (std::size_t i = 0; i < perm.size(); ++i) {
+    const io::LidarPoint& p = a.points[perm[i]];
+    const io::LidarPoint& q = b.points[i];
+    differing += !(p.x == q.x && p.y == q.y && p.z == q.z);
+  }
+  CHECK(differing == 0);
 }
