@@ -305,6 +305,26 @@ Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen
   return out;
 }
 
+std::vector<PlaneCorrespondence> verticalPlanesOfLines(const std::vector<EdgeCorrespondence>& lines,
+                                                       const Eigen::Vector3d& up_w, int* dropped) {
+  std::vector<PlaneCorrespondence> out;
+  out.reserve(lines.size());
+  const Eigen::Vector3d up = up_w.normalized();
+  int n_dropped = 0;
+  for (const EdgeCorrespondence& e : lines) {
+    const Eigen::Vector3d u = (e.e2_w - e.e1_w).normalized();
+    const Eigen::Vector3d v = up - up.dot(u) * u;
+    if (!(v.norm() > 1e-3)) {  // |v| = sin(angle between the line and up)
+      ++n_dropped;
+      continue;
+    }
+    const Eigen::Vector3d n = v.normalized();
+    out.push_back({e.p_l, n, -n.dot(e.e1_w)});
+  }
+  if (dropped) *dropped = n_dropped;
+  return out;
+}
+
 namespace {
 // The kernel acts on the whitened residual, so its scale is robust_scale_m in sigma units.
 RobustKernelPtr robustKernelFor(const CorrespondenceConfig& config, double sigma_m) {

@@ -194,8 +194,11 @@ SolveSummary solvePoseLm(const std::vector<FactorPtr>& factors, Values& values, 
 RegistrationResult registerScanToMap(const LocalMap& map, const std::vector<Eigen::Vector3d>& edges_l,
                                      const std::vector<Eigen::Vector3d>& planes_l,
                                      const Eigen::Isometry3d& T_w_b_guess, const Eigen::Isometry3d& T_b_l,
-                                     const RegistrationConfig& config, CorrespondenceSearch* search) {
+                                     const RegistrationConfig& config, CorrespondenceSearch* search,
+                                     const LineMapTerm* lines) {
   validate(config);
+  if (lines && (!lines->map || !lines->points_l))
+    throw std::invalid_argument("registerScanToMap: a LineMapTerm needs both a map and its points");
   RegistrationResult result;
   result.T_w_b = T_w_b_guess;
   Values values;
@@ -210,14 +213,28 @@ RegistrationResult registerScanToMap(const LocalMap& map, const std::vector<Eige
   std::vector<FactorPtr> factors;
   CorrespondenceSearch own_search;  // outer iterations move the pose by mm: most neighbour sets stay
   if (!search) search = &own_search;
+  CorrespondenceSearch own_line_search;
+  CorrespondenceSearch* line_search = lines && lines->search ? lines->search : &own_line_search;
+  const std::vector<Eigen::Vector3d> no_planes;
   for (int outer = 0; outer < config.max_outer_iterations; ++outer) {
     const Eigen::Isometry3d T_before = values.pose(kPoseKey);
-    const Correspondences c =
-        findCorrespondences(map, edges_l, planes_l, T_before, T_b_l, config.correspondence, search);
+    Correspondences c = findCorrespondences(map, edges_l, planes_l, T_before, T_b_l, config.correspondence, search);
     result.last_stats = c.stats;
     result.num_edges = static_cast<int>(c.edges.size());
     result.num_planes = static_cast<int>(c.planes.size());
-    const int n = result.num_edges + result.num_planes;
+    if (lines) {
+      const Correspondences cl = findCorrespondences(*lines->map, *lines->points_l, no_planes, T_before, T_b_l,
+                                                     config.correspondence, line_search);
+      if (lines->vertical_only) {
+        const std::vector<PlaneCorrespondence> vp = verticalPlanesOfLines(cl.edges, lines->up_w);
+        result.num_lines = static_cast<int>(vp.size());
+        c.planes.insert(c.planes.end(), vp.begin(), vp.end());
+      } else {
+        result.num_lines = static_cast<int>(cl.edges.size());
+        c.edges.insert(c.edges.end(), cl.edges.begin(), cl.edges.end());
+      }
+    }
+    const int n = result.num_edges + result.num_planes + result.num_lines;
     if (n < config.min_correspondences) {
       result.message = "registration: " + std::to_string(n) + " correspondences in outer iteration " +
                        std::to_string(outer + 1) + ", fewer than min_correspondences = " +

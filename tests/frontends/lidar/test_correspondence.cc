@@ -5,13 +5,13 @@
 #include <random>
 #include <vector>
 
-#include <catch2/catch.hpp>
 
 #include "raillomer/factors/lidar_edge.h"
 #include "raillomer/factors/lidar_plane.h"
 #include "raillomer/graph/errors.h"
 #include "raillomer/graph/values.h"
 #include "raillomer/lidar/correspondence.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer::lidar;
 
@@ -378,4 +378,36 @@ TEST_CASE("the neighbour cache gives the same correspondences as fresh searches 
   CHECK(search.stats().searches - searches_before == static_cast<int>(scan_edges.size() + scan_planes.size()));
   REQUIRE(sameCorrespondences(
       cached, findCorrespondences(map, scan_edges, scan_planes, T, Eigen::Isometry3d::Identity(), cfg)));
+}
+
+TEST_CASE("verticalPlanesOfLines keeps a point's height over its line and drops the sideways offset", "[lidar]") {
+  const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  // A level rail along x at z = -1.6, a rail on a 10 per mille grade along y, and a vertical pole.
+  const double g = 0.01;
+  std::vector<EdgeCorrespondence> lines = {
+      {Eigen::Vector3d(3, 0.2, -1.5), Eigen::Vector3d(0, 0.75, -1.6), Eigen::Vector3d(1, 0.75, -1.6)},
+      {Eigen::Vector3d(0, 4, 0), Eigen::Vector3d(2, 0, -1.6), Eigen::Vector3d(2, 1, -1.6 + g)},
+      {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(5, 5, 0), Eigen::Vector3d(5, 5, 1)},
+  };
+  int dropped = -1;
+  const std::vector<PlaneCorrespondence> planes = verticalPlanesOfLines(lines, up, &dropped);
+  REQUIRE(dropped == 1);  // the pole: no vertical plane through a vertical line
+  REQUIRE(planes.size() == 2);
+  auto residual = [](const PlaneCorrespondence& pc, const Eigen::Vector3d& p_w) { return pc.n_w.dot(p_w) + pc.d_w; };
+  // Level rail: the normal is up, the residual the height over the rail (0.1 m), whatever the
+  // sideways offset (0.55 m here).
+  REQUIRE((planes[0].n_w - up).norm() < 1e-12);
+  REQUIRE(residual(planes[0], lines[0].p_l) == Approx(0.1).margin(1e-12));
+  REQUIRE(residual(planes[0], Eigen::Vector3d(3, -4, -1.5)) == Approx(0.1).margin(1e-12));
+  REQUIRE(planes[0].p_l == lines[0].p_l);
+  // Graded rail: the normal is orthogonal to the rail and in the vertical plane through it; a
+  // point on the line or beside it (along x) has no residual, 5 cm above it has 5 cm cos(grade).
+  const Eigen::Vector3d u = (lines[1].e2_w - lines[1].e1_w).normalized();
+  REQUIRE(std::abs(planes[1].n_w.dot(u)) < 1e-12);
+  REQUIRE(std::abs(planes[1].n_w.x()) < 1e-12);
+  REQUIRE(planes[1].n_w.norm() == Approx(1.0).margin(1e-12));
+  const Eigen::Vector3d on = lines[1].e1_w + 3.0 * u;
+  REQUIRE(std::abs(residual(planes[1], on)) < 1e-12);
+  REQUIRE(std::abs(residual(planes[1], on + Eigen::Vector3d(0.4, 0, 0))) < 1e-12);
+  REQUIRE(residual(planes[1], on + Eigen::Vector3d(0, 0, 0.05)) == Approx(0.05 / std::sqrt(1 + g * g)).margin(1e-12));
 }

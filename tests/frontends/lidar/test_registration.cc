@@ -3,6 +3,7 @@
 // registration without overlap fails with a message instead of returning the guess as a result.
 #include <cmath>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -280,4 +281,58 @@ TEST_CASE("the dense Levenberg-Marquardt and the Ceres solver give the same regi
   bad.solver = "gauss";
   CHECK_THROWS_AS(registerScanToMap(map, scan.edges, scan.planes, guess, Eigen::Isometry3d::Identity(), bad),
                   raillomer::ConfigError);
+}
+
+TEST_CASE("a line map term (rail heads) fixes the lateral position and yaw that ground and an end wall leave free",
+          "[lidar]") {
+  std::mt19937 rng(66);
+  // Main map: flat ground and a 2 m wide end wall (x, z, roll, pitch; the wall's lever arm
+  // gives yaw only a weak hold); nothing fixes y. The rails: two lines 1.5 m apart along x at
+  // rail height, in a map of their own.
+  Scene ground;
+  ground.planes.push_back({{-5, -10, -1.8}, {40, 0, 0}, {0, 20, 0}});
+  ground.planes.push_back({{30, -1, -1.8}, {0, 2, 0}, {0, 0, 3}});
+  Scene rails;
+  rails.lines.push_back({{-5, -0.75, -1.62}, {30, -0.75, -1.62}});
+  rails.lines.push_back({{-5, 0.75, -1.62}, {30, 0.75, -1.62}});
+  LocalMap map, rail_map;
+  const Eigen::Isometry3d T_w_l0 = Eigen::Isometry3d::Identity();
+  const Features g0 = sampleScan(ground, T_w_l0, rng, kMapDensityM2, 0.0, 40.0);
+  const Features r0 = sampleScan(rails, T_w_l0, rng, 0.0, kMapLineDensityM, 40.0);
+  map.insertKeyframe(0, g0.edges, g0.planes);
+  rail_map.insertKeyframe(0, r0.edges, {});
+  const Eigen::Isometry3d T_w_l1 = pose(2.0, 0.05, 0.0, 0.0, 0.0, 0.5);
+  const Features g1 = sampleScan(ground, T_w_l1, rng, kScanDensityM2, 0.0, 40.0);
+  const Features r1 = sampleScan(rails, T_w_l1, rng, 0.0, kScanLineDensityM, 40.0);
+  // The guess is 0.3 m off sideways and 1 deg off in yaw.
+  const Eigen::Isometry3d guess = pose(2.0, 0.35, 0.0, 0.0, 0.0, 1.5);
+  const Eigen::Isometry3d T_b_l = Eigen::Isometry3d::Identity();
+  RegistrationConfig cfg;
+  cfg.max_outer_iterations = 10;
+
+  const RegistrationResult without = registerScanToMap(map, g1.edges, g1.planes, guess, T_b_l, cfg);
+  REQUIRE(without.ok);
+  REQUIRE(without.num_lines == 0);
+  // Without the rails y stays where the guess put it (the information has no y row to move it).
+  REQUIRE(std::abs(without.T_w_b.translation().y() - T_w_l1.translation().y()) > 0.2);
+
+  const LineMapTerm term{&rail_map, &r1.edges, nullptr};
+  const RegistrationResult with = registerScanToMap(map, g1.edges, g1.planes, guess, T_b_l, cfg, nullptr, &term);
+  const PoseError e = poseError(with.T_w_b, T_w_l1);
+  WARN("line map term: error " << e.translation_m * 100 << " cm, " << e.rotation_deg << " deg; lines " << with.num_lines
+                               << " of " << r1.edges.size() << ", planes " << with.num_planes);
+  REQUIRE(with.ok);
+  // Rail points 1 m+ apart along each rail are matched nearly all (the 5 nearest map points of
+  // one clean line pass every shape test); their count is reported apart from the edges.
+  REQUIRE(with.num_lines > 0.9 * static_cast<double>(r1.edges.size()));
+  REQUIRE(with.num_edges == 0);
+  REQUIRE(e.translation_m < kTolTranslationM);
+  REQUIRE(e.rotation_deg < kTolRotationDeg);
+  // The information now holds y.
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(with.information);
+  REQUIRE(es.eigenvalues().minCoeff() > 0.0);
+
+  const LineMapTerm incomplete{&rail_map, nullptr, nullptr};
+  REQUIRE_THROWS_AS(registerScanToMap(map, g1.edges, g1.planes, guess, T_b_l, cfg, nullptr, &incomplete),
+                    std::invalid_argument);
 }

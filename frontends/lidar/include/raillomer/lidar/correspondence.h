@@ -215,6 +215,14 @@ Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen
                                     const Eigen::Isometry3d& T_b_l, const CorrespondenceConfig& config,
                                     CorrespondenceSearch* search = nullptr);
 
+// The height part of line correspondences: for each map line (direction u), the plane through
+// it whose normal is the unit vector of up_w orthogonal to u (n = (up - (up.u) u) / |...|). Its
+// point-to-plane residual is the point's offset from the line in the vertical plane through
+// it, without the sideways offset. Lines within 1e-3 rad of up_w have no such plane and are
+// dropped (their count is returned in *dropped when given).
+std::vector<PlaneCorrespondence> verticalPlanesOfLines(const std::vector<EdgeCorrespondence>& lines,
+                                                       const Eigen::Vector3d& up_w, int* dropped = nullptr);
+
 // LidarEdgeFactor / LidarPlaneFactor on pose block `pose_key` with the extrinsic T_b_l fixed,
 // noise and robust kernel from the config. Edges first, then planes.
 std::vector<std::shared_ptr<Factor>> makeLidarFactors(const Correspondences& correspondences, Key pose_key,

@@ -71,6 +71,7 @@ struct RegistrationResult {
   int solver_iterations = 0;    // total over the outer iterations
   int num_edges = 0;            // correspondences in the last round
   int num_planes = 0;
+  int num_lines = 0;            // matches of the LineMapTerm in the last round
   ResidualStats edge_residuals;   // at the final pose, last correspondences
   ResidualStats plane_residuals;
   double initial_cost = 0.0;      // first round's cost at the guess (1/2 sum rho)
@@ -79,14 +80,31 @@ struct RegistrationResult {
   CorrespondenceStats last_stats;
 };
 
+// A second set of line features matched against a map of their own (e.g. the rail heads: in the
+// general map their nearest neighbours mix with the sleeper and ballast edges around them, and
+// the line fit fails). Its points are queried as edges of `map` only; the resulting point-to-line
+// factors join the main map's in the same solve. `search`: an optional neighbour cache for it.
+struct LineMapTerm {
+  const LocalMap* map = nullptr;
+  const std::vector<Eigen::Vector3d>* points_l = nullptr;
+  CorrespondenceSearch* search = nullptr;
+  // Only the height of the points over their lines (verticalPlanesOfLines with up_w): for lines
+  // whose sideways position depends on the viewpoint (a rail head seen at grazing incidence).
+  bool vertical_only = false;
+  Eigen::Vector3d up_w = Eigen::Vector3d::UnitZ();
+};
+
 // Registers scan features (in L) to the map, from the guess T_w_b; T_b_l is the LiDAR extrinsic
 // (identity for a LiDAR-only problem where B = L).
 // `search` (optional): the neighbour cache of the outer iterations (see CorrespondenceSearch);
 // pass one to reuse it in a findCorrespondences call on the same map and features afterwards.
+// `lines` (optional): the extra line term above; its matches are counted in num_lines (not in
+// num_edges) and count towards min_correspondences.
 RegistrationResult registerScanToMap(const LocalMap& map, const std::vector<Eigen::Vector3d>& edges_l,
                                      const std::vector<Eigen::Vector3d>& planes_l,
                                      const Eigen::Isometry3d& T_w_b_guess, const Eigen::Isometry3d& T_b_l,
-                                     const RegistrationConfig& config, CorrespondenceSearch* search = nullptr);
+                                     const RegistrationConfig& config, CorrespondenceSearch* search = nullptr,
+                                     const LineMapTerm* lines = nullptr);
 
 // Scan-to-scan: the target scan's features (in its own LiDAR frame, which plays W) form a map
 // of one scan; returns T_target_source in result.T_w_b (B = L).
