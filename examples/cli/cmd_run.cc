@@ -84,7 +84,7 @@ void writeScansCsv(const std::string& path, const std::vector<raillomer::pipelin
   std::ofstream out(path);
   if (!out) throw raillomer::io::DataError(path, 0, "cannot create the file");
   out << "#timestamp [ns],registration,edge_features,plane_features,matched_edges,matched_planes,"
-         "planes_too_far,planes_grazing,correction_m,correction_deg,correction_x_b,correction_y_b,correction_z_b,sigma_x_b,sigma_y_b,sigma_z_b,nu_1,nu_2,nu_3,nu_4,nu_5,nu_6,degenerate_directions,rail_found,weight_x_b,weight_y_b,weight_z_b\n";
+         "planes_too_far,planes_grazing,correction_m,correction_deg,correction_x_b,correction_y_b,correction_z_b,sigma_x_b,sigma_y_b,sigma_z_b,nu_1,nu_2,nu_3,nu_4,nu_5,nu_6,degenerate_directions,rail_found,weight_x_b,weight_y_b,weight_z_b,matched_rails\n";
   for (const auto& r : scans) {
     out << std::llround(r.t * 1e9) << ',' << raillomer::pipeline::registrationName(r.registration) << ','
         << r.edge_features << ',' << r.plane_features << ',' << r.matched_edges << ',' << r.matched_planes << ','
@@ -95,7 +95,7 @@ void writeScansCsv(const std::string& path, const std::vector<raillomer::pipelin
     for (int i = 0; i < 6; ++i) out << ',' << raillomer::io::formatDouble(r.relative_eigenvalues(i));
     out << ',' << r.degenerate_directions << ',' << (r.rail_found ? 1 : 0);
     for (int i = 0; i < 3; ++i) out << ',' << raillomer::io::formatDouble(r.lidar_weight_b(i));
-    out << '\n';
+    out << ',' << r.matched_rail_points << '\n';
   }
   if (!out) throw raillomer::io::DataError(path, 0, "write failed");
 }
@@ -310,9 +310,10 @@ int runRun(int argc, char** argv) {
     summary << buf;
     std::snprintf(buf, sizeof buf,
                   "  registration ok %zu, failed %zu, rejected by the gate %zu; degenerate frames %zu; rail plane found %zu/%zu (%.1f %%), "
-                  "rail factors %zu; failed solves %zu; wheel slip %zu episodes, %zu frames\n",
+                  "rail factors %zu, rail-head points (%s) /frame %.1f (%.1f factors); failed solves %zu; wheel slip %zu episodes, %zu frames\n",
                   st.registration_ok, st.registration_failed, st.registration_rejected, st.degenerate_frames, st.rail_found, st.states,
-                  100.0 * st.rail_found / n, st.rail_factors, st.failed_solves, st.slip_episodes, st.slip_frames);
+                  100.0 * st.rail_found / n, st.rail_factors, st.rail_points_mode.c_str(), st.rail_edge_points / n, st.rail_edge_factors / n,
+                  st.failed_solves, st.slip_episodes, st.slip_frames);
     summary << buf;
     if (!olis.states().empty()) {
       const auto& last = olis.states().back();

@@ -39,6 +39,7 @@
 #include "raillomer/lidar/local_map.h"
 #include "raillomer/lidar/preprocess.h"
 #include "raillomer/lidar/registration.h"
+#include "raillomer/lidar/voxel.h"
 #include "raillomer/pipeline/olis_map.h"
 #include "raillomer/rail/rail_extractor.h"
 
@@ -133,6 +134,7 @@ struct Olis::Impl {
   struct LidarResult {
     lidar::PreprocessedFrame deskewed;
     std::vector<Eigen::Vector3d> edges_l, planes_l;
+    std::vector<Eigen::Vector3d> rails_l;  // rail-head points (rail.rail_edges), down-sampled
     rail::RailDetection rail;
     bool has_rail = false;
   };
@@ -170,6 +172,7 @@ struct Olis::Impl {
 
   std::unique_ptr<SlidingWindow> window;
   lidar::LocalMap local_map;
+  lidar::LocalMap rail_map;  // rail-head points of the same keyframes (rail.rail_edges), as edges
   std::unique_ptr<KeyframeMapSink> map_writer;
   std::map<std::uint64_t, StateInfo> info;
   bool is_initialized = false;
@@ -192,7 +195,7 @@ struct Olis::Impl {
 };
 
 Olis::Impl::Impl(const OlisConfig& c, const OlisRig& r)
-    : config(c), rig(r), odo(c.use_odometer), local_map(c.map.local_map) {
+    : config(c), rig(r), odo(c.use_odometer), local_map(c.map.local_map), rail_map(c.map.local_map) {
   const io::Calibration& cal = rig.calibration;
   T_b_l = cal.T_b_l;
   T_b_o = cal.T_b_o;
@@ -234,9 +237,14 @@ Olis::Impl::Impl(const OlisConfig& c, const OlisRig& r)
   wopts.solver = c.solver;
   window = std::make_unique<SlidingWindow>(wopts);
 
-  if (c.use_rail_plane) {
+  stats.rail_points_mode = config.rail.rail_points == OlisRailConfig::RailPoints::kLine       ? "line"
+                           : config.rail.rail_points == OlisRailConfig::RailPoints::kVertical ? "vertical"
+                                                                                              : "off";
+  const bool rail_points = config.rail.rail_points != OlisRailConfig::RailPoints::kOff;
+  if (c.use_rail_plane || rail_points) {
     if (!rig.T_track_l)
-      throw std::invalid_argument("Olis: use_rail_plane is on but the rig '" + cal.rig_name +
+      throw std::invalid_argument(std::string("Olis: ") + (c.use_rail_plane ? "use_rail_plane" : "rail.rail_points") +
+                                  " is on but the rig '" + cal.rig_name +
                                   "' has no nominal LiDAR mounting over the track: add it under "
                                   "rail.track_mountings in " + c.source_file);
     rail::RailExtractorConfig rc = c.rail.extractor;
@@ -454,6 +462,16 @@ Olis::Impl::LidarResult Olis::Impl::frontEnd(const io::LidarFrame& f, const Eige
     out.has_rail = out.rail.found();
     if (out.has_rail) ++stats.rail_found;
     timing->rail_ms += rail_ms;
+    if (out.has_rail && config.rail.rail_points != OlisRailConfig::RailPoints::kOff) {
+      // The rail heads are straight to a few mm over the 1 m of a map query (radius >= 350 m) and
+      // are seen in every frame, where open country offers few other edges.
+      std::vector<Eigen::Vector3f> heads = out.rail.left.points_l;
+      heads.insert(heads.end(), out.rail.right.points_l.begin(), out.rail.right.points_l.end());
+      const std::vector<Eigen::Vector3f> kept = lidar::voxelDownsample(heads, config.rail.rail_point_leaf_m);
+      out.rails_l.reserve(kept.size());
+      for (const auto& p : kept) out.rails_l.push_back(p.cast<double>());
+      stats.rail_edge_points += kept.size();
+    }
   }
   return out;
 }
@@ -607,6 +625,13 @@ void Olis::Impl::keyframeAndMap(std::uint64_t k, const LidarResult& lr) {
   for (const auto& p : lr.edges_l) ew.push_back(T_w_l * p);
   for (const auto& p : lr.planes_l) pw.push_back(T_w_l * p);
   local_map.insertKeyframe(k, std::move(ew), std::move(pw));
+  if (config.rail.rail_points != OlisRailConfig::RailPoints::kOff) {
+    // Every keyframe, with or without rails, so that both maps hold the same keyframes.
+    std::vector<Eigen::Vector3d> rw;
+    rw.reserve(lr.rails_l.size());
+    for (const auto& p : lr.rails_l) rw.push_back(T_w_l * p);
+    rail_map.insertKeyframe(k, std::move(rw), {});
+  }
   const int stride = config.map.point_stride;
   const auto& pts = lr.deskewed.points;
   si.points_l.reserve(pts.size() / static_cast<size_t>(stride) + 1);
@@ -702,9 +727,15 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
   if (local_map.numKeyframes() > 0 && !lr.planes_l.empty()) {
     // One neighbour cache for this frame's registration and its final correspondences (same map,
     // same features; lidar/correspondence.h).
-    lidar::CorrespondenceSearch search;
+    lidar::CorrespondenceSearch search, rail_search;
+    const bool use_rails = config.rail.rail_points != OlisRailConfig::RailPoints::kOff && !lr.rails_l.empty() &&
+                           rail_map.numPoints(lidar::FeatureKind::Edge) > 0;
+    const bool rails_vertical = config.rail.rail_points == OlisRailConfig::RailPoints::kVertical;
+    lidar::LineMapTerm rails{&rail_map, &lr.rails_l, &rail_search};
+    rails.vertical_only = rails_vertical;  // W is gravity-aligned: up = +z
     const lidar::RegistrationResult reg = lidar::registerScanToMap(local_map, lr.edges_l, lr.planes_l, T_pred, T_b_l,
-                                                                   config.lidar.registration, &search);
+                                                                   config.lidar.registration, &search,
+                                                                   use_rails ? &rails : nullptr);
     bool use_points = config.lidar.window_factors == OlisLidarConfig::WindowFactors::kPoints;
     Eigen::Matrix<double, 6, 1> delta = Eigen::Matrix<double, 6, 1>::Zero();
     bool accepted = reg.ok;
@@ -713,6 +744,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
     scan.matched_planes = reg.num_planes;
     scan.planes_too_far = reg.last_stats.plane_rejected[static_cast<int>(lidar::FitStatus::TooFar)];
     scan.planes_grazing = reg.last_stats.plane_grazing;
+    scan.matched_rail_points = reg.num_lines;
     if (reg.ok) {
       delta.head<3>() = reg.T_w_b.translation() - T_pred.translation();
       delta.tail<3>() = so3::log<double>(Eigen::Matrix3d(T_pred.rotation().transpose() * reg.T_w_b.rotation()));
@@ -793,6 +825,20 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       };
       thin(cs.edges, config.lidar.max_edge_factors);
       thin(cs.planes, config.lidar.max_plane_factors);
+      if (use_rails) {
+        // The rail heads' matches come on top of the (thinned) general edges, under the same cap.
+        lidar::Correspondences cr = lidar::findCorrespondences(rail_map, lr.rails_l, {}, T_init, T_b_l,
+                                                               config.lidar.registration.correspondence, &rail_search);
+        thin(cr.edges, config.lidar.max_edge_factors);
+        if (rails_vertical) {
+          const std::vector<lidar::PlaneCorrespondence> vp = lidar::verticalPlanesOfLines(cr.edges, rails.up_w);
+          stats.rail_edge_factors += vp.size();
+          cs.planes.insert(cs.planes.end(), vp.begin(), vp.end());
+        } else {
+          stats.rail_edge_factors += cr.edges.size();
+          cs.edges.insert(cs.edges.end(), cr.edges.begin(), cr.edges.end());
+        }
+      }
       if (config.lidar.consistency_weight.mode == OlisLidarWeightConfig::Mode::kOff) {
         lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, config.lidar.registration.correspondence);
       } else {
@@ -813,7 +859,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
   window->addFactor(std::make_shared<factors::ImuOdomFactor>(i, k, pre));
   for (auto& fac : lidar_factors) window->addFactor(fac);
   stats.lidar_factors += lidar_factors.size();
-  if (rail_extractor && lr.has_rail && prev_rail_valid) {
+  if (config.use_rail_plane && lr.has_rail && prev_rail_valid) {
     const double sa = config.rail.sigma_scale *
                       std::sqrt(prev_rail.sigma_angle_rad * prev_rail.sigma_angle_rad +
                                 lr.rail.sigma_angle_rad * lr.rail.sigma_angle_rad);

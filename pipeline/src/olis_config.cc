@@ -297,6 +297,11 @@ OlisConfig loadOlisConfig(const std::string& path) {
     c.rail.sigma_scale = s.number("sigma_scale", "a number >= 1", 1.0);
     c.rail.huber_scale = s.positive("huber_scale", "whitened residual");
     c.rail.extract_in_parallel = s.boolean("extract_in_parallel");
+    const std::string rp = s.string("rail_points", {"off", "vertical", "line"});
+    c.rail.rail_points = rp == "line"       ? OlisRailConfig::RailPoints::kLine
+                         : rp == "vertical" ? OlisRailConfig::RailPoints::kVertical
+                                            : OlisRailConfig::RailPoints::kOff;
+    c.rail.rail_point_leaf_m = s.positive("rail_point_leaf_m", "m");
     YamlSection m = s.section("track_mountings");
     for (const std::string& rig : m.keys()) c.rail.track_mountings[rig] = m.transform(rig);
     m.finish();

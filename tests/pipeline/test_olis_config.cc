@@ -154,6 +154,20 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
     CHECK(e.key() == "keyframes.rest_interval_s");
     CHECK(e.line() == lineOf(text, "  rest_interval_s: -0.5"));
   }
+  SECTION("unknown rail point mode") {
+    const std::string text = replaced(base, "  rail_points: off", "  rail_points: edges");
+    const std::string path = writeTemp("olis_rail_points", text);
+    const ConfigError e = loadError(path);
+    CHECK(e.key() == "rail.rail_points");
+    CHECK(e.line() == lineOf(text, "  rail_points: edges"));
+  }
+  SECTION("non-positive rail point leaf") {
+    const std::string text = replaced(base, "  rail_point_leaf_m: 0.5", "  rail_point_leaf_m: 0");
+    const std::string path = writeTemp("olis_rail_point_leaf", text);
+    const ConfigError e = loadError(path);
+    CHECK(e.key() == "rail.rail_point_leaf_m");
+    CHECK(e.line() == lineOf(text, "  rail_point_leaf_m: 0"));
+  }
   SECTION("missing file") {
     const ConfigError e = loadError("/nonexistent/olis.yaml");
     CHECK(e.file() == "/nonexistent/olis.yaml");

@@ -319,3 +319,39 @@ TEST_CASE("standing frames join the map every keyframes.rest_interval_s while th
   CHECK(off.ate.translation_m.rmse < 0.1);
   CHECK(rest.ate.translation_m.rmse < 0.1);
 }
+
+TEST_CASE("rail-head points are matched against the rail map and become window factors in both modes",
+          "[pipeline][olis]") {
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  REQUIRE(config.rail.rail_points == raillomer::pipeline::OlisRailConfig::RailPoints::kOff);  // shipped off
+  const RunResult off = run(config);
+  CHECK(off.stats.rail_points_mode == "off");
+  CHECK(off.stats.rail_edge_points == 0);
+  CHECK(off.stats.rail_edge_factors == 0);
+  using Mode = raillomer::pipeline::OlisRailConfig::RailPoints;
+  for (const Mode mode : {Mode::kLine, Mode::kVertical}) {
+    config.rail.rail_points = mode;
+    const RunResult on = run(config);
+    INFO("mode " << on.stats.rail_points_mode << ": rail-head points " << on.stats.rail_edge_points << ", factors "
+                 << on.stats.rail_edge_factors << ", LiDAR factors " << on.stats.lidar_factors << " (off "
+                 << off.stats.lidar_factors << "), ATE " << on.ate.translation_m.rmse << " m");
+    CHECK(on.stats.rail_points_mode == (mode == Mode::kLine ? "line" : "vertical"));
+    // The rails are found in most frames of this straight (the run test: > 80 %); ~14 points per
+    // frame survive the 0.5 m voxel, and most of them match the rail map once it holds a few
+    // keyframes (sim-test-straight, 30 s: 6.7 factors per frame).
+    REQUIRE(on.stats.rail_found > on.stats.states / 2);
+    CHECK(on.stats.rail_edge_points > 5 * on.stats.rail_found);
+    CHECK(on.stats.rail_edge_factors > on.stats.states);
+    CHECK(on.stats.lidar_factors > off.stats.lidar_factors);
+    // The run still tracks (the run test's bound).
+    CHECK(on.ate.translation_m.rmse < 0.1);
+  }
+  // Without the rail plane the rails are still detected for the points, but no rail-plane factor
+  // is added.
+  config.use_rail_plane = false;
+  config.rail.rail_points = Mode::kVertical;
+  const RunResult no_plane = run(config);
+  CHECK(no_plane.stats.rail_found > no_plane.stats.states / 2);
+  CHECK(no_plane.stats.rail_factors == 0);
+  CHECK(no_plane.stats.rail_edge_factors > 0);
+}

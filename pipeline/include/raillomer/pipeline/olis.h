@@ -104,6 +104,7 @@ struct OlisScanReport {
   Registration registration = Registration::kNoMap;
   int edge_features = 0, plane_features = 0;    // of the scan
   int matched_edges = 0, matched_planes = 0;    // correspondences in the registration's last round
+  int matched_rail_points = 0;                   // rail-head points matched to the rail map (rail.rail_edges)
   // Plane features of that round refused because their 5 map neighbours were not all within
   // max_neighbor_distance_m (the map does not cover them), or because the fitted plane is seen
   // at grazing incidence (plane_min_incidence_deg).
@@ -146,6 +147,9 @@ struct OlisStats {
   std::size_t registration_rejected = 0;  // correction from the prediction beyond the gate
   std::size_t degenerate_frames = 0;   // frames with at least one degenerate direction
   std::size_t rail_found = 0, rail_factors = 0;
+  std::string rail_points_mode = "off";  // rail.rail_points in force: off, vertical, line
+  std::size_t rail_edge_points = 0;    // rail-head points kept for matching (rail.rail_points)
+  std::size_t rail_edge_factors = 0;   // of them, point-to-line factors added to the window
   std::size_t lidar_factors = 0;       // edge + plane factors added to the window
   std::size_t failed_solves = 0;
   std::size_t slip_frames = 0;    // frames whose odometer speed was flagged (wheel_slip.h)

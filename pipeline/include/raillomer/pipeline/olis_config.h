@@ -129,6 +129,15 @@ struct OlisRailConfig {
   // Extract the rails on a second thread while the features are extracted (both read the same
   // deskewed frame; results are identical either way).
   bool extract_in_parallel = true;
+  // The detected rail heads' inlier points, voxel down-sampled at rail_point_leaf_m (m), matched
+  // against a map of the keyframes' rail heads (lidar::LineMapTerm): kLine as point-to-line
+  // factors (sideways and height), kVertical as the height over the map's rail line only
+  // (lidar::verticalPlanesOfLines), kOff not at all. Only frames whose rails were found
+  // contribute. The rails are detected when this is on or use_rail_plane is; the rail-plane
+  // factor needs the latter.
+  enum class RailPoints { kOff, kVertical, kLine };
+  RailPoints rail_points = RailPoints::kOff;
+  double rail_point_leaf_m = 0.5;
 };
 
 struct OlisConfig {
