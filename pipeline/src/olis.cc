@@ -134,7 +134,7 @@ struct Olis::Impl {
   struct LidarResult {
     lidar::PreprocessedFrame deskewed;
     std::vector<Eigen::Vector3d> edges_l, planes_l;
-    std::vector<Eigen::Vector3d> rails_l;  // rail-head points (rail.rail_edges), down-sampled
+    std::vector<Eigen::Vector3d> rails_l;  // rail-head points (rail.rail_points), down-sampled
     rail::RailDetection rail;
     bool has_rail = false;
   };
@@ -172,7 +172,7 @@ struct Olis::Impl {
 
   std::unique_ptr<SlidingWindow> window;
   lidar::LocalMap local_map;
-  lidar::LocalMap rail_map;  // rail-head points of the same keyframes (rail.rail_edges), as edges
+  lidar::LocalMap rail_map;  // rail-head points of the same keyframes (rail.rail_points), as edges
   std::unique_ptr<KeyframeMapSink> map_writer;
   std::map<std::uint64_t, StateInfo> info;
   bool is_initialized = false;

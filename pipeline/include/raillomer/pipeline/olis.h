@@ -104,7 +104,7 @@ struct OlisScanReport {
   Registration registration = Registration::kNoMap;
   int edge_features = 0, plane_features = 0;    // of the scan
   int matched_edges = 0, matched_planes = 0;    // correspondences in the registration's last round
-  int matched_rail_points = 0;                   // rail-head points matched to the rail map (rail.rail_edges)
+  int matched_rail_points = 0;                   // rail-head points matched to the rail map (rail.rail_points)
   // Plane features of that round refused because their 5 map neighbours were not all within
   // max_neighbor_distance_m (the map does not cover them), or because the fitted plane is seen
   // at grazing incidence (plane_min_incidence_deg).
