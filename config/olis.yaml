@@ -159,7 +159,7 @@ rail:
   huber_scale: 3.0               # whitened residual beyond 3 sigma is down-weighted
   extract_in_parallel: true      # on the second core, beside the feature extraction (same result)
   rail_points: off               # rail-head points against a map of rail heads: off | vertical | line;
-                                 # off: helps the longitudinal rig, hurts the lateral one (RESULTS, OLIS)
+                                 # off: a wash over twins and seeds (helps sim-hq-long, hurts sim-ch-*; RESULTS, OLIS)
   rail_point_leaf_m: 0.5         # their voxel down-sampling (m)
   track_mountings:               # nominal T_track_l per rig (the simulator gives it directly)
     sim-hq-longitudinal: {translation_m: [3.4, 0.0, 1.7], rpy_deg: [0.0, 0.0, 0.0]}
