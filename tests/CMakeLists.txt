@@ -12,3 +12,8 @@ foreach(module graph factors io sim frontends pipeline install)
     add_subdirectory(${module})
   endif()
 endforeach()
+
+# Test sources include raillomer_catch.h, never Catch itself (support/check_catch_includes.cmake).
+add_test(NAME test_sources_include_raillomer_catch
+         COMMAND ${CMAKE_COMMAND} -DTESTS_DIR=${CMAKE_CURRENT_SOURCE_DIR} -P
+                 ${CMAKE_CURRENT_SOURCE_DIR}/support/check_catch_includes.cmake)

@@ -1,9 +1,9 @@
 // calibration.yaml: strict reading with file, line and key in every error; no silent defaults.
-#include <catch2/catch.hpp>
 
 #include "io_test_util.h"
 #include "raillomer/io/calibration_yaml.h"
 #include "raillomer/io/errors.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer;
 

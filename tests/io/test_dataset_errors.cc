@@ -1,13 +1,13 @@
 // Property tests of the dataset reader's errors: write a valid random dataset (fixed seeds),
 // corrupt one file at a random line in one way, read everything, and require a DataError that
 // names that file and that line (and says what is wrong).
-#include <catch2/catch.hpp>
 #include <filesystem>
 
 #include "io_test_util.h"
 #include "raillomer/io/dataset_format.h"
 #include "raillomer/io/dataset_reader.h"
 #include "raillomer/io/errors.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer;
 

@@ -1,7 +1,6 @@
 // Dataset folder round trip: what DatasetWriter writes, DatasetReader reads back identically
 // (values bit-exact, times within 0.5 ns, the file resolution) and in global time order.
 #include <algorithm>
-#include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
 
@@ -9,6 +8,7 @@
 #include "raillomer/io/calibration_yaml.h"
 #include "raillomer/io/dataset_reader.h"
 #include "raillomer/io/text_format.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer;
 

@@ -1,6 +1,5 @@
 // raillomer::eval on synthetic trajectories (no data): Umeyama, association, ATE and RPE
 // statistics against values computed by hand, and the gnuplot plots.
-#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -10,6 +9,7 @@
 #include "io_test_util.h"
 #include "raillomer/eval/metrics.h"
 #include "raillomer/eval/plot.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer;
 

@@ -1,7 +1,6 @@
 // Evaluation on real ground truths (EuRoC V1_02, TUM fr1_xyz, fr2_desk): an "estimate" made by
 // moving the ground truth by a known SE(3)/Sim(3) and adding known Gaussian noise (fixed seed)
 // must give back the transform and the noise level.
-#include <catch2/catch.hpp>
 #include <cmath>
 #include <random>
 
@@ -10,6 +9,7 @@
 #include "raillomer/eval/metrics.h"
 #include "raillomer/io/text_format.h"
 #include "raillomer/io/tum.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer;
 

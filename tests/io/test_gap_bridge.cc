@@ -6,9 +6,8 @@
 #include <stdexcept>
 #include <vector>
 
-#include <catch2/catch.hpp>
-
 #include "raillomer/io/gap_bridge.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer;
 

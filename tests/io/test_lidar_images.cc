@@ -2,7 +2,6 @@
 // dataset folder: bit-exact round trips, the merge order with the CSV sensors, datasets without
 // them, and every error of the strict PCD / PNG / index readers naming file and line.
 #include <algorithm>
-#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -16,6 +15,7 @@
 #include "raillomer/io/image_file.h"
 #include "raillomer/io/pcd.h"
 #include "raillomer/io/text_format.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer;
 namespace fs = std::filesystem;

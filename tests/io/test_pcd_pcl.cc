@@ -1,7 +1,6 @@
 // Our binary PCD files are PCL files: pcl::io::loadPCDFile reads them with the documented fields
 // and the identical float bits, and a file PCL writes from that cloud reads back with our strict
 // reader.
-#include <catch2/catch.hpp>
 #include <cstring>
 #include <random>
 
@@ -10,6 +9,7 @@
 
 #include "io_test_util.h"
 #include "raillomer/io/pcd.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer;
 

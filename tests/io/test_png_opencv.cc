@@ -1,6 +1,5 @@
 // Our PNG images are ordinary 8-bit gray PNGs for OpenCV, and our reader refuses PNGs of another
 // pixel type instead of converting them.
-#include <catch2/catch.hpp>
 #include <functional>
 #include <random>
 
@@ -10,6 +9,7 @@
 #include "io_test_util.h"
 #include "raillomer/io/errors.h"
 #include "raillomer/io/image_file.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer;
 

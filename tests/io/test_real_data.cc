@@ -1,7 +1,6 @@
 // Readers of real recordings (../shared/data, see each folder's SOURCE.md): row counts, time
 // order, plausible coordinates and distances, and consistency between files.
 #include <algorithm>
-#include <catch2/catch.hpp>
 #include <cmath>
 #include <map>
 #include <set>
@@ -9,6 +8,7 @@
 #include "data_path.h"
 #include "raillomer/io/geodesy.h"
 #include "raillomer/io/real_data.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer;
 

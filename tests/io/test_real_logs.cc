@@ -2,7 +2,6 @@
 // OXTS), against the properties their SOURCE.md files state, plus malformed-input tests on small
 // corrupted copies written to a scratch folder (never into the repo or the data folder).
 #include <algorithm>
-#include <catch2/catch.hpp>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -20,6 +19,7 @@
 #include "raillomer/io/geodesy.h"
 #include "raillomer/io/kitti_oxts.h"
 #include "raillomer/io/tum.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer;
 

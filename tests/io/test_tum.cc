@@ -1,10 +1,10 @@
 // TUM trajectory files: exact round trip and precise errors.
-#include <catch2/catch.hpp>
 
 #include "io_test_util.h"
 #include "raillomer/io/errors.h"
 #include "raillomer/io/text_format.h"
 #include "raillomer/io/tum.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer;
 

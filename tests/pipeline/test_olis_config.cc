@@ -6,10 +6,9 @@
 #include <sstream>
 #include <string>
 
-#include <catch2/catch.hpp>
-
 #include "raillomer/graph/errors.h"
 #include "raillomer/pipeline/olis_config.h"
+#include "raillomer_catch.h"
 
 namespace {
 

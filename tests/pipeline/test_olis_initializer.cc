@@ -4,11 +4,10 @@
 #include <cmath>
 #include <vector>
 
-#include <catch2/catch.hpp>
-
 #include "raillomer/pipeline/olis_initializer.h"
 #include "raillomer/sim/scenario.h"
 #include "raillomer/sim/simulated_stream.h"
+#include "raillomer_catch.h"
 
 namespace {
 

@@ -14,9 +14,8 @@
 #include <string>
 #include <vector>
 
-#include <catch2/catch.hpp>
-
 #include "raillomer/pipeline/olis_map.h"
+#include "raillomer_catch.h"
 
 namespace {
 

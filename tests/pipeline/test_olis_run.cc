@@ -12,13 +12,12 @@
 
 #include <unistd.h>
 
-#include <catch2/catch.hpp>
-
 #include "raillomer/eval/metrics.h"
 #include "raillomer/pipeline/olis.h"
 #include "raillomer/pipeline/olis_config.h"
 #include "raillomer/sim/scenario.h"
 #include "raillomer/sim/simulated_stream.h"
+#include "raillomer_catch.h"
 
 namespace {
 

@@ -8,7 +8,6 @@
 #include <vector>
 
 #include <Eigen/Eigenvalues>
-#include <catch2/catch.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -17,6 +16,7 @@
 #include "raillomer/sim/scene.h"
 #include "raillomer/sim/simulated_stream.h"
 #include "sim_test_util.h"
+#include "raillomer_catch.h"
 
 namespace {
 using raillomer::sim::CameraIntrinsics;

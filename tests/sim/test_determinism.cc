@@ -1,6 +1,5 @@
 // Same seed, same bytes: a small preset generated twice gives identical dataset files; another
 // seed gives different noise.
-#include <catch2/catch.hpp>
 
 #include <unistd.h>
 
@@ -13,6 +12,7 @@
 #include "raillomer/io/dataset_writer.h"
 #include "raillomer/sim/simulated_stream.h"
 #include "sim_test_util.h"
+#include "raillomer_catch.h"
 
 namespace raillomer::sim {
 namespace {

@@ -1,11 +1,11 @@
 // The ideal IMU signals are the derivatives of the ground-truth pose: integrating the noiseless
 // IMU from a true initial state reproduces the ground truth.
-#include <catch2/catch.hpp>
 
 #include <cmath>
 
 #include "raillomer/sim/simulated_stream.h"
 #include "sim_test_util.h"
+#include "raillomer_catch.h"
 
 namespace raillomer::sim {
 namespace {

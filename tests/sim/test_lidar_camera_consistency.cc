@@ -4,13 +4,12 @@
 #include <cmath>
 #include <vector>
 
-#include <catch2/catch.hpp>
-
 #include "raillomer/sim/camera_model.h"
 #include "raillomer/sim/lidar_model.h"
 #include "raillomer/sim/scene.h"
 #include "raillomer/sim/simulated_stream.h"
 #include "sim_test_util.h"
+#include "raillomer_catch.h"
 
 TEST_CASE("camera: LiDAR points projected into the image hit pixels of their own depth", "[sim][camera]") {
   const raillomer::sim::Scenario sc = raillomer::sim::test::loadPreset("sim-test-straight");

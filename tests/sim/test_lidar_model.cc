@@ -7,13 +7,12 @@
 #include <string>
 #include <vector>
 
-#include <catch2/catch.hpp>
-
 #include "raillomer/sim/config_error.h"
 #include "raillomer/sim/lidar_model.h"
 #include "raillomer/sim/scene.h"
 #include "raillomer/sim/simulated_stream.h"
 #include "sim_test_util.h"
+#include "raillomer_catch.h"
 
 namespace raillomer::sim {
 namespace {

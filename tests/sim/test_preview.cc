@@ -1,5 +1,4 @@
 // Preview plots: gnuplot writes non-empty PNGs; without gnuplot the error says how to get it.
-#include <catch2/catch.hpp>
 
 #include <unistd.h>
 
@@ -12,6 +11,7 @@
 #include "raillomer/io/image_file.h"
 #include "raillomer/sim/preview.h"
 #include "sim_test_util.h"
+#include "raillomer_catch.h"
 
 namespace raillomer::sim {
 namespace {

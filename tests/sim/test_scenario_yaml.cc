@@ -1,6 +1,5 @@
 // Scenario and rig YAML errors name the file, the line and the key path, and say what was
 // expected; every preset loads.
-#include <catch2/catch.hpp>
 
 #include <unistd.h>
 
@@ -13,6 +12,7 @@
 
 #include "raillomer/sim/scenario.h"
 #include "sim_test_util.h"
+#include "raillomer_catch.h"
 
 namespace raillomer::sim {
 namespace {

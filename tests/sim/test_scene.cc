@@ -9,8 +9,6 @@
 #include <tuple>
 #include <vector>
 
-#include <catch2/catch.hpp>
-
 #include <Eigen/Geometry>
 #include <map>
 #include <memory>
@@ -18,6 +16,7 @@
 #include "raillomer/sim/random.h"
 #include "raillomer/sim/scene.h"
 #include "sim_test_util.h"
+#include "raillomer_catch.h"
 
 namespace raillomer::sim {
 namespace {

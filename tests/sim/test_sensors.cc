@@ -1,6 +1,5 @@
 // Sensor models: noise statistics, odometer sign and scale, wheel slip, GNSS outages in tunnels,
 // outlier rate, clock offsets, dropouts, time order.
-#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <vector>
@@ -8,6 +7,7 @@
 #include "raillomer/io/geodesy.h"
 #include "raillomer/sim/simulated_stream.h"
 #include "sim_test_util.h"
+#include "raillomer_catch.h"
 
 namespace raillomer::sim {
 namespace {

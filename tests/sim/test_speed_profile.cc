@@ -1,12 +1,12 @@
 // Speed profiles: acceleration limits, stops, consistency of s, v, a; the presets against the
 // paper's Table II.
-#include <catch2/catch.hpp>
 
 #include <cmath>
 
 #include "raillomer/sim/speed_profile.h"
 #include "raillomer/sim/track.h"
 #include "sim_test_util.h"
+#include "raillomer_catch.h"
 
 namespace raillomer::sim {
 namespace {

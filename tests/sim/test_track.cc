@@ -1,9 +1,9 @@
 // Track geometry: clothoids, circular arcs, cant ramps, vertical curves, rail joints, tunnels.
-#include <catch2/catch.hpp>
 
 #include <cmath>
 
 #include "raillomer/sim/track.h"
+#include "raillomer_catch.h"
 
 namespace raillomer::sim {
 namespace {

@@ -27,10 +27,10 @@
 #include <vector>
 
 #include <Eigen/Eigenvalues>
-#include <catch2/catch.hpp>
 
 #include "data_path.h"
 #include "raillomer/lidar/registration.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer::lidar;
 

@@ -6,9 +6,8 @@
 #include <set>
 #include <vector>
 
-#include <catch2/catch.hpp>
-
 #include "raillomer/lidar/local_map.h"
+#include "raillomer_catch.h"
 
 using raillomer::lidar::FeatureKind;
 using raillomer::lidar::LocalMap;

@@ -7,10 +7,10 @@
 #include <vector>
 
 #include <Eigen/Eigenvalues>
-#include <catch2/catch.hpp>
 
 #include "raillomer/graph/errors.h"
 #include "raillomer/lidar/registration.h"
+#include "raillomer_catch.h"
 
 using namespace raillomer::lidar;
 

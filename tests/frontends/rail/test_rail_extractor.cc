@@ -1,6 +1,5 @@
 // Rail extractor on synthetic frames (synthetic_track.h): plane accuracy against the known track
 // plane, gauge, and refusal of bad planes (missing rail, platform edge, clutter, turnouts).
-#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -8,6 +7,7 @@
 
 #include "raillomer/rail/rail_extractor.h"
 #include "synthetic_track.h"
+#include "raillomer_catch.h"
 
 namespace rr = raillomer::rail;
 using rr::test::Box;

@@ -6,7 +6,6 @@
 // every 0.25 m) over the chainage interval where the extractor found rail points, expressed in L at
 // the frame start. The frames are deskewed to the frame start with the true poses (what the LiDAR
 // front end does with the IMU); raw frames are checked separately.
-#include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -19,6 +18,7 @@
 #include "raillomer/sim/scene.h"
 #include "raillomer/sim/simulated_stream.h"
 #include "sim_test_util.h"
+#include "raillomer_catch.h"
 
 namespace rr = raillomer::rail;
 namespace rs = raillomer::sim;

@@ -1,0 +1,35 @@
+# Every test source includes raillomer_catch.h (glog first, its CHECK removed, then Catch) and
+# not <catch2/catch.hpp> itself: a test that includes Catch before a header pulling in Ceres'
+# glog gets glog's CHECK, which aborts on failure and is never counted. The two main files and
+# raillomer_catch.h are the only places that include Catch directly.
+# Run: cmake -DTESTS_DIR=<source>/tests -P check_catch_includes.cmake
+if(NOT TESTS_DIR)
+  message(FATAL_ERROR "check_catch_includes: pass -DTESTS_DIR=<source>/tests")
+endif()
+file(GLOB_RECURSE sources "${TESTS_DIR}/*.cc" "${TESTS_DIR}/*.h")
+set(allowed support/test_main.cc support/data_test_main.cc support/raillomer_catch.h)
+set(bad "")
+set(checked 0)
+foreach(f IN LISTS sources)
+  file(RELATIVE_PATH rel "${TESTS_DIR}" "${f}")
+  if(rel MATCHES "^install/consumer/")
+    continue()  # the install test's consumer project builds against the installed package only
+  endif()
+  math(EXPR checked "${checked} + 1")
+  list(FIND allowed "${rel}" is_allowed)
+  if(NOT is_allowed EQUAL -1)
+    continue()
+  endif()
+  file(STRINGS "${f}" hits REGEX "^[ \t]*#[ \t]*include[ \t]*[<\"]catch2/catch\\.hpp[>\"]")
+  if(hits)
+    list(APPEND bad "${rel}")
+  endif()
+endforeach()
+if(checked LESS 50)
+  message(FATAL_ERROR "check_catch_includes: only ${checked} test sources found under ${TESTS_DIR}")
+endif()
+if(bad)
+  list(JOIN bad "\n  " bad_list)
+  message(FATAL_ERROR "include \"raillomer_catch.h\" (last) instead of <catch2/catch.hpp> in:\n  ${bad_list}")
+endif()
+message(STATUS "check_catch_includes: ${checked} test sources, none includes Catch directly")
