@@ -237,9 +237,6 @@ Olis::Impl::Impl(const OlisConfig& c, const OlisRig& r)
   wopts.solver = c.solver;
   window = std::make_unique<SlidingWindow>(wopts);
 
-  stats.rail_points_mode = config.rail.rail_points == OlisRailConfig::RailPoints::kLine       ? "line"
-                           : config.rail.rail_points == OlisRailConfig::RailPoints::kVertical ? "vertical"
-                                                                                              : "off";
   const bool rail_points = config.rail.rail_points != OlisRailConfig::RailPoints::kOff;
   if (c.use_rail_plane || rail_points) {
     if (!rig.T_track_l)
@@ -730,9 +727,8 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
     lidar::CorrespondenceSearch search, rail_search;
     const bool use_rails = config.rail.rail_points != OlisRailConfig::RailPoints::kOff && !lr.rails_l.empty() &&
                            rail_map.numPoints(lidar::FeatureKind::Edge) > 0;
-    const bool rails_vertical = config.rail.rail_points == OlisRailConfig::RailPoints::kVertical;
     lidar::LineMapTerm rails{&rail_map, &lr.rails_l, &rail_search};
-    rails.vertical_only = rails_vertical;  // W is gravity-aligned: up = +z
+    rails.vertical_only = config.rail.rail_points == OlisRailConfig::RailPoints::kVertical;  // W: up = +z
     const lidar::RegistrationResult reg = lidar::registerScanToMap(local_map, lr.edges_l, lr.planes_l, T_pred, T_b_l,
                                                                    config.lidar.registration, &search,
                                                                    use_rails ? &rails : nullptr);
@@ -826,18 +822,14 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       thin(cs.edges, config.lidar.max_edge_factors);
       thin(cs.planes, config.lidar.max_plane_factors);
       if (use_rails) {
-        // The rail heads' matches come on top of the (thinned) general edges, under the same cap.
-        lidar::Correspondences cr = lidar::findCorrespondences(rail_map, lr.rails_l, {}, T_init, T_b_l,
-                                                               config.lidar.registration.correspondence, &rail_search);
+        // The rail heads' matches come on top of the (thinned) general ones, under the edge cap.
+        lidar::Correspondences cr =
+            lidar::lineCorrespondences(rails, T_init, T_b_l, config.lidar.registration.correspondence);
         thin(cr.edges, config.lidar.max_edge_factors);
-        if (rails_vertical) {
-          const std::vector<lidar::PlaneCorrespondence> vp = lidar::verticalPlanesOfLines(cr.edges, rails.up_w);
-          stats.rail_edge_factors += vp.size();
-          cs.planes.insert(cs.planes.end(), vp.begin(), vp.end());
-        } else {
-          stats.rail_edge_factors += cr.edges.size();
-          cs.edges.insert(cs.edges.end(), cr.edges.begin(), cr.edges.end());
-        }
+        thin(cr.planes, config.lidar.max_edge_factors);
+        stats.rail_edge_factors += cr.edges.size() + cr.planes.size();
+        cs.edges.insert(cs.edges.end(), cr.edges.begin(), cr.edges.end());
+        cs.planes.insert(cs.planes.end(), cr.planes.begin(), cr.planes.end());
       }
       if (config.lidar.consistency_weight.mode == OlisLidarWeightConfig::Mode::kOff) {
         lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, config.lidar.registration.correspondence);

@@ -171,6 +171,15 @@ void readSolver(YamlSection s, SolverOptions* o) {
 
 }  // namespace
 
+const char* OlisRailConfig::railPointsName(RailPoints mode) {
+  switch (mode) {
+    case RailPoints::kVertical: return "vertical";
+    case RailPoints::kLine: return "line";
+    case RailPoints::kOff: break;
+  }
+  return "off";
+}
+
 OlisConfig loadOlisConfig(const std::string& path) {
   YamlSection root = yaml::loadYamlRoot(path, "OLIS configuration");
   OlisConfig c;
@@ -298,9 +307,9 @@ OlisConfig loadOlisConfig(const std::string& path) {
     c.rail.huber_scale = s.positive("huber_scale", "whitened residual");
     c.rail.extract_in_parallel = s.boolean("extract_in_parallel");
     const std::string rp = s.string("rail_points", {"off", "vertical", "line"});
-    c.rail.rail_points = rp == "line"       ? OlisRailConfig::RailPoints::kLine
-                         : rp == "vertical" ? OlisRailConfig::RailPoints::kVertical
-                                            : OlisRailConfig::RailPoints::kOff;
+    for (const auto mode : {OlisRailConfig::RailPoints::kOff, OlisRailConfig::RailPoints::kVertical,
+                            OlisRailConfig::RailPoints::kLine})
+      if (rp == OlisRailConfig::railPointsName(mode)) c.rail.rail_points = mode;
     c.rail.rail_point_leaf_m = s.positive("rail_point_leaf_m", "m");
     YamlSection m = s.section("track_mountings");
     for (const std::string& rig : m.keys()) c.rail.track_mountings[rig] = m.transform(rig);

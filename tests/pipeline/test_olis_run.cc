@@ -324,17 +324,18 @@ TEST_CASE("rail-head points are matched against the rail map and become window f
   OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
   REQUIRE(config.rail.rail_points == raillomer::pipeline::OlisRailConfig::RailPoints::kOff);  // shipped off
   const RunResult off = run(config);
-  CHECK(off.stats.rail_points_mode == "off");
+  CHECK(std::string(raillomer::pipeline::OlisRailConfig::railPointsName(config.rail.rail_points)) == "off");
   CHECK(off.stats.rail_edge_points == 0);
   CHECK(off.stats.rail_edge_factors == 0);
   using Mode = raillomer::pipeline::OlisRailConfig::RailPoints;
   for (const Mode mode : {Mode::kLine, Mode::kVertical}) {
     config.rail.rail_points = mode;
     const RunResult on = run(config);
-    INFO("mode " << on.stats.rail_points_mode << ": rail-head points " << on.stats.rail_edge_points << ", factors "
+    CHECK(std::string(raillomer::pipeline::OlisRailConfig::railPointsName(config.rail.rail_points)) ==
+          (mode == Mode::kLine ? "line" : "vertical"));
+    INFO("mode " << raillomer::pipeline::OlisRailConfig::railPointsName(mode) << ": rail-head points " << on.stats.rail_edge_points << ", factors "
                  << on.stats.rail_edge_factors << ", LiDAR factors " << on.stats.lidar_factors << " (off "
                  << off.stats.lidar_factors << "), ATE " << on.ate.translation_m.rmse << " m");
-    CHECK(on.stats.rail_points_mode == (mode == Mode::kLine ? "line" : "vertical"));
     // The rails are found in most frames of this straight (the run test: > 80 %); ~14 points per
     // frame survive the 0.5 m voxel, and most of them match the rail map once it holds a few
     // keyframes (sim-test-straight, 30 s: 6.7 factors per frame).

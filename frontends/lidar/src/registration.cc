@@ -191,14 +191,26 @@ SolveSummary solvePoseLm(const std::vector<FactorPtr>& factors, Values& values, 
 
 }  // namespace
 
+Correspondences lineCorrespondences(const LineMapTerm& lines, const Eigen::Isometry3d& T_w_b,
+                                    const Eigen::Isometry3d& T_b_l, const CorrespondenceConfig& config,
+                                    CorrespondenceSearch* search) {
+  if (!lines.map || !lines.points_l)
+    throw std::invalid_argument("lidar: a LineMapTerm needs both a map and its points");
+  Correspondences c =
+      findCorrespondences(*lines.map, *lines.points_l, {}, T_w_b, T_b_l, config, search ? search : lines.search);
+  if (lines.vertical_only) {
+    c.planes = verticalPlanesOfLines(c.edges, lines.up_w);
+    c.edges.clear();
+  }
+  return c;
+}
+
 RegistrationResult registerScanToMap(const LocalMap& map, const std::vector<Eigen::Vector3d>& edges_l,
                                      const std::vector<Eigen::Vector3d>& planes_l,
                                      const Eigen::Isometry3d& T_w_b_guess, const Eigen::Isometry3d& T_b_l,
                                      const RegistrationConfig& config, CorrespondenceSearch* search,
                                      const LineMapTerm* lines) {
   validate(config);
-  if (lines && (!lines->map || !lines->points_l))
-    throw std::invalid_argument("registerScanToMap: a LineMapTerm needs both a map and its points");
   RegistrationResult result;
   result.T_w_b = T_w_b_guess;
   Values values;
@@ -215,7 +227,6 @@ RegistrationResult registerScanToMap(const LocalMap& map, const std::vector<Eige
   if (!search) search = &own_search;
   CorrespondenceSearch own_line_search;
   CorrespondenceSearch* line_search = lines && lines->search ? lines->search : &own_line_search;
-  const std::vector<Eigen::Vector3d> no_planes;
   for (int outer = 0; outer < config.max_outer_iterations; ++outer) {
     const Eigen::Isometry3d T_before = values.pose(kPoseKey);
     Correspondences c = findCorrespondences(map, edges_l, planes_l, T_before, T_b_l, config.correspondence, search);
@@ -223,16 +234,10 @@ RegistrationResult registerScanToMap(const LocalMap& map, const std::vector<Eige
     result.num_edges = static_cast<int>(c.edges.size());
     result.num_planes = static_cast<int>(c.planes.size());
     if (lines) {
-      const Correspondences cl = findCorrespondences(*lines->map, *lines->points_l, no_planes, T_before, T_b_l,
-                                                     config.correspondence, line_search);
-      if (lines->vertical_only) {
-        const std::vector<PlaneCorrespondence> vp = verticalPlanesOfLines(cl.edges, lines->up_w);
-        result.num_lines = static_cast<int>(vp.size());
-        c.planes.insert(c.planes.end(), vp.begin(), vp.end());
-      } else {
-        result.num_lines = static_cast<int>(cl.edges.size());
-        c.edges.insert(c.edges.end(), cl.edges.begin(), cl.edges.end());
-      }
+      const Correspondences cl = lineCorrespondences(*lines, T_before, T_b_l, config.correspondence, line_search);
+      result.num_lines = static_cast<int>(cl.edges.size() + cl.planes.size());
+      c.edges.insert(c.edges.end(), cl.edges.begin(), cl.edges.end());
+      c.planes.insert(c.planes.end(), cl.planes.begin(), cl.planes.end());
     }
     const int n = result.num_edges + result.num_planes + result.num_lines;
     if (n < config.min_correspondences) {

@@ -147,7 +147,6 @@ struct OlisStats {
   std::size_t registration_rejected = 0;  // correction from the prediction beyond the gate
   std::size_t degenerate_frames = 0;   // frames with at least one degenerate direction
   std::size_t rail_found = 0, rail_factors = 0;
-  std::string rail_points_mode = "off";  // rail.rail_points in force: off, vertical, line
   std::size_t rail_edge_points = 0;    // rail-head points kept for matching (rail.rail_points)
   std::size_t rail_edge_factors = 0;   // of them, point-to-line factors added to the window
   std::size_t lidar_factors = 0;       // edge + plane factors added to the window

@@ -136,6 +136,7 @@ struct OlisRailConfig {
   // contribute. The rails are detected when this is on or use_rail_plane is; the rail-plane
   // factor needs the latter.
   enum class RailPoints { kOff, kVertical, kLine };
+  static const char* railPointsName(RailPoints mode);  // the config word: off, vertical, line
   RailPoints rail_points = RailPoints::kOff;
   double rail_point_leaf_m = 0.5;
 };

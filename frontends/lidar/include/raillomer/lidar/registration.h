@@ -94,6 +94,13 @@ struct LineMapTerm {
   Eigen::Vector3d up_w = Eigen::Vector3d::UnitZ();
 };
 
+// The term's matches at T_w_b: its points queried as edges of its map, as edge
+// correspondences, or with vertical_only as the planes of verticalPlanesOfLines. `search`: the
+// neighbour cache to use (the term's own when null and the term has one).
+Correspondences lineCorrespondences(const LineMapTerm& lines, const Eigen::Isometry3d& T_w_b,
+                                    const Eigen::Isometry3d& T_b_l, const CorrespondenceConfig& config,
+                                    CorrespondenceSearch* search = nullptr);
+
 // Registers scan features (in L) to the map, from the guess T_w_b; T_b_l is the LiDAR extrinsic
 // (identity for a LiDAR-only problem where B = L).
 // `search` (optional): the neighbour cache of the outer iterations (see CorrespondenceSearch);
