@@ -118,6 +118,10 @@ class KindIndex {
   virtual void onInsert(const std::deque<Keyframe>& keyframes, int kind) = 0;
   // `removed` is the keyframe's position before removal; keyframes no longer contains it.
   virtual void onRemove(const std::deque<Keyframe>& keyframes, int kind, std::size_t removed) = 0;
+  // A full window's insertion: the oldest keyframe (position 0 before the change) was removed
+  // and the new one appended, in one change, so that an index rebuilt on every change is
+  // rebuilt once and not twice.
+  virtual void onReplaceOldest(const std::deque<Keyframe>& keyframes, int kind) = 0;
   virtual void search(const double* q, KnnResult& result) const = 0;
   // The point a handle refers to.
   virtual const Eigen::Vector3d& point(std::uint64_t handle) const = 0;
@@ -131,6 +135,7 @@ class RebuiltTreeIndex final : public KindIndex {
   void onRemove(const std::deque<Keyframe>& keyframes, int kind, std::size_t /*removed*/) override {
     rebuild(keyframes, kind);
   }
+  void onReplaceOldest(const std::deque<Keyframe>& keyframes, int kind) override { rebuild(keyframes, kind); }
   void search(const double* q, KnnResult& result) const override {
     if (tree_) tree_->findNeighbors(result, q, nanoflann::SearchParams());
   }
@@ -169,6 +174,10 @@ class PerKeyframeIndex final : public KindIndex {
   void onRemove(const std::deque<Keyframe>& keyframes, int kind, std::size_t removed) override {
     entries_.erase(entries_.begin() + static_cast<std::ptrdiff_t>(removed));
     refreshPointers(keyframes, kind);
+  }
+  void onReplaceOldest(const std::deque<Keyframe>& keyframes, int kind) override {
+    entries_.erase(entries_.begin());
+    onInsert(keyframes, kind);
   }
   void search(const double* q, KnnResult& result) const override {
     for (std::size_t s = 0; s < entries_.size(); ++s) {
@@ -214,11 +223,30 @@ class DynamicIndex final : public KindIndex {
     live_ += pts.size();
   }
   void onRemove(const std::deque<Keyframe>& keyframes, int kind, std::size_t removed) override {
+    markRemoved(removed);
+    compactIfSparse(keyframes, kind);
+  }
+  void onReplaceOldest(const std::deque<Keyframe>& keyframes, int kind) override {
+    markRemoved(0);
+    // A compaction rebuilds from the keyframes, which already hold the new one.
+    if (!compactIfSparse(keyframes, kind)) onInsert(keyframes, kind);
+  }
+  void search(const double* q, KnnResult& result) const override {
+    if (live_ > 0) tree_->findNeighbors(result, q, nanoflann::SearchParams());
+  }
+  const Eigen::Vector3d& point(std::uint64_t handle) const override { return pool_[handle & 0xffffffffu]; }
+
+ private:
+  void markRemoved(std::size_t removed) {
     const Range r = ranges_[removed];
     ranges_.erase(ranges_.begin() + static_cast<std::ptrdiff_t>(removed));
     for (std::size_t i = r.start; i < r.start + r.count; ++i) tree_->removePoint(i);
     live_ -= r.count;
-    if (pool_.size() - live_ > live_) {  // compact: rebuild from the live keyframes
+  }
+  // Compacts (rebuilds from the live keyframes) when the removed points outnumber the live
+  // ones; true if it did.
+  bool compactIfSparse(const std::deque<Keyframe>& keyframes, int kind) {
+    if (pool_.size() - live_ > live_) {
       reset();
       ranges_.clear();
       for (const Keyframe& kf : keyframes) {
@@ -228,14 +256,10 @@ class DynamicIndex final : public KindIndex {
       }
       if (!pool_.empty()) tree_->addPoints(0, static_cast<std::uint32_t>(pool_.size() - 1));
       live_ = pool_.size();
+      return true;
     }
+    return false;
   }
-  void search(const double* q, KnnResult& result) const override {
-    if (live_ > 0) tree_->findNeighbors(result, q, nanoflann::SearchParams());
-  }
-  const Eigen::Vector3d& point(std::uint64_t handle) const override { return pool_[handle & 0xffffffffu]; }
-
- private:
   // Room for 2^24 = 16.8 M points in the logarithmic method's tree set (24 trees).
   static constexpr std::size_t kMaxPoolPoints = std::size_t{1} << 24;
   void reset() {
@@ -323,7 +347,14 @@ std::optional<std::uint64_t> LocalMap::insertKeyframe(std::uint64_t id, std::vec
     }
   }
   std::optional<std::uint64_t> evicted;
-  if (numKeyframes() >= impl_->config.max_keyframes) evicted = removeOldest();
+  if (numKeyframes() >= impl_->config.max_keyframes) {
+    // The oldest leaves and the new one enters as one change of the indexes.
+    const Keyframe& oldest = impl_->keyframes.front();
+    evicted = oldest.id;
+    impl_->counts[0] -= oldest.points[0].size();
+    impl_->counts[1] -= oldest.points[1].size();
+    impl_->keyframes.pop_front();
+  }
   Keyframe kf;
   kf.id = id;
   kf.points[0] = std::move(edges_w);
@@ -331,9 +362,14 @@ std::optional<std::uint64_t> LocalMap::insertKeyframe(std::uint64_t id, std::vec
   impl_->counts[0] += kf.points[0].size();
   impl_->counts[1] += kf.points[1].size();
   impl_->keyframes.push_back(std::move(kf));
-  ++impl_->revision;
-  impl_->index[0]->onInsert(impl_->keyframes, 0);
-  impl_->index[1]->onInsert(impl_->keyframes, 1);
+  impl_->revision += evicted ? 2 : 1;  // the same count as a removal and an insertion
+  for (int kind = 0; kind < 2; ++kind) {
+    if (evicted) {
+      impl_->index[kind]->onReplaceOldest(impl_->keyframes, kind);
+    } else {
+      impl_->index[kind]->onInsert(impl_->keyframes, kind);
+    }
+  }
   return evicted;
 }
 
