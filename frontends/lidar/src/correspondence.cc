@@ -25,13 +25,9 @@ void requirePositive(double v, const char* key, const char* what) {
   }
 }
 
-// Centroid and scatter (covariance) of the neighbours; eigen-decomposition, ascending order.
-struct Scatter {
-  Eigen::Vector3d centroid;
-  Eigen::Vector3d eigenvalues;   // ascending (Eigen's order)
-  Eigen::Matrix3d eigenvectors;  // columns
-};
+using Scatter = CorrespondenceSearch::Scatter;
 
+// Centroid and scatter (covariance) of the neighbours; eigen-decomposition, ascending order.
 Scatter scatterOf(const MapNeighbor* nb, int count) {
   Scatter s;
   s.centroid.setZero();
@@ -115,17 +111,18 @@ std::string fitStatusName(FitStatus status) {
   return "unknown";
 }
 
-LineFit fitLine(const MapNeighbor* nb, int count, const CorrespondenceConfig& config) {
+namespace {
+
+// The fits' tests before the scatter: enough neighbours, none too far.
+FitStatus neighbourStatus(const MapNeighbor* nb, int count, int min_count, const CorrespondenceConfig& config) {
+  if (count < config.num_neighbors || count < min_count) return FitStatus::TooFewPoints;
+  if (tooFar(nb, count, config)) return FitStatus::TooFar;
+  return FitStatus::Ok;
+}
+
+// The rest of fitLine / fitPlane, from the neighbours' scatter.
+LineFit lineFromScatter(const MapNeighbor* nb, int count, const Scatter& s, const CorrespondenceConfig& config) {
   LineFit fit;
-  if (count < config.num_neighbors || count < 2) {
-    fit.status = FitStatus::TooFewPoints;
-    return fit;
-  }
-  if (tooFar(nb, count, config)) {
-    fit.status = FitStatus::TooFar;
-    return fit;
-  }
-  const Scatter s = scatterOf(nb, count);
   fit.centroid_w = s.centroid;
   fit.direction_w = s.eigenvectors.col(2).normalized();
   fit.eigenvalues_m2 = Eigen::Vector3d(s.eigenvalues(2), s.eigenvalues(1), s.eigenvalues(0));
@@ -146,17 +143,8 @@ LineFit fitLine(const MapNeighbor* nb, int count, const CorrespondenceConfig& co
   return fit;
 }
 
-PlaneFit fitPlane(const MapNeighbor* nb, int count, const CorrespondenceConfig& config) {
+PlaneFit planeFromScatter(const MapNeighbor* nb, int count, const Scatter& s, const CorrespondenceConfig& config) {
   PlaneFit fit;
-  if (count < config.num_neighbors || count < 3) {
-    fit.status = FitStatus::TooFewPoints;
-    return fit;
-  }
-  if (tooFar(nb, count, config)) {
-    fit.status = FitStatus::TooFar;
-    return fit;
-  }
-  const Scatter s = scatterOf(nb, count);
   fit.normal_w = s.eigenvectors.col(0).normalized();
   fit.offset_w = -fit.normal_w.dot(s.centroid);
   fit.eigenvalues_m2 = Eigen::Vector3d(s.eigenvalues(2), s.eigenvalues(1), s.eigenvalues(0));
@@ -178,6 +166,22 @@ PlaneFit fitPlane(const MapNeighbor* nb, int count, const CorrespondenceConfig& 
   return fit;
 }
 
+}  // namespace
+
+LineFit fitLine(const MapNeighbor* nb, int count, const CorrespondenceConfig& config) {
+  LineFit fit;
+  fit.status = neighbourStatus(nb, count, 2, config);
+  if (fit.status != FitStatus::Ok) return fit;
+  return lineFromScatter(nb, count, scatterOf(nb, count), config);
+}
+
+PlaneFit fitPlane(const MapNeighbor* nb, int count, const CorrespondenceConfig& config) {
+  PlaneFit fit;
+  fit.status = neighbourStatus(nb, count, 3, config);
+  if (fit.status != FitStatus::Ok) return fit;
+  return planeFromScatter(nb, count, scatterOf(nb, count), config);
+}
+
 std::string CorrespondenceStats::summary() const {
   std::ostringstream os;
   os << "edges " << edge_accepted << "/" << edge_queries << " planes " << plane_accepted << "/" << plane_queries
@@ -195,8 +199,10 @@ void CorrespondenceSearch::bind(const LocalMap& map, std::size_t num_edges, std:
     revision_ = map.revision();
     k_ = k;
     m_ = std::min(LocalMap::kMaxNeighbors, kCandidateFactor * k);
-    entries_[0].clear();
-    entries_[1].clear();
+    for (int kind = 0; kind < 2; ++kind) {
+      entries_[kind].clear();
+      scatter_count_[kind].clear();
+    }
   }
   // Entries beyond the old sizes start empty; a different feature set at the same indices is
   // harmless: the certificate depends only on where the search was made.
@@ -204,6 +210,32 @@ void CorrespondenceSearch::bind(const LocalMap& map, std::size_t num_edges, std:
   entries_[1].resize(num_planes);
   candidates_[0].resize(num_edges * std::size_t(m_));
   candidates_[1].resize(num_planes * std::size_t(m_));
+  const std::size_t n[2] = {num_edges, num_planes};
+  for (int kind = 0; kind < 2; ++kind) {
+    scatter_points_[kind].resize(n[kind] * std::size_t(k_));
+    scatter_count_[kind].resize(n[kind], 0);
+    scatters_[kind].resize(n[kind]);
+  }
+}
+
+const CorrespondenceSearch::Scatter& CorrespondenceSearch::scatter(FeatureKind kind, std::size_t index,
+                                                                   const MapNeighbor* nb, int count) {
+  const int kind_index = kind == FeatureKind::Edge ? 0 : 1;
+  if (index >= scatters_[kind_index].size() || count > k_)
+    throw std::invalid_argument("CorrespondenceSearch::scatter: query " + std::to_string(index) + " with " +
+                                std::to_string(count) + " neighbours is outside the bound sizes");
+  Eigen::Vector3d* kept = scatter_points_[kind_index].data() + index * std::size_t(k_);
+  int& kept_count = scatter_count_[kind_index][index];
+  bool same = kept_count == count;
+  for (int i = 0; same && i < count; ++i) same = kept[i] == nb[i].p_w;
+  if (same) {
+    ++stats_.scatters_reused;
+  } else {
+    for (int i = 0; i < count; ++i) kept[i] = nb[i].p_w;
+    kept_count = count;
+    scatters_[kind_index][index] = scatterOf(nb, count);
+  }
+  return scatters_[kind_index][index];
 }
 
 int CorrespondenceSearch::kNearest(const LocalMap& map, FeatureKind kind, std::size_t index,
@@ -273,7 +305,10 @@ Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen
     const Eigen::Vector3d& p_l = edges_l[qi];
     ++out.stats.edge_queries;
     const int n = nearest(FeatureKind::Edge, qi, T_w_l * p_l, nb);
-    const LineFit fit = fitLine(nb, n, config);
+    LineFit fit;
+    fit.status = neighbourStatus(nb, n, 2, config);
+    if (fit.status == FitStatus::Ok)
+      fit = lineFromScatter(nb, n, search ? search->scatter(FeatureKind::Edge, qi, nb, n) : scatterOf(nb, n), config);
     if (fit.status != FitStatus::Ok) {
       ++out.stats.edge_rejected[statusIndex(fit.status)];
       continue;
@@ -287,7 +322,10 @@ Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen
     const Eigen::Vector3d& p_l = planes_l[qi];
     ++out.stats.plane_queries;
     const int n = nearest(FeatureKind::Plane, qi, T_w_l * p_l, nb);
-    const PlaneFit fit = fitPlane(nb, n, config);
+    PlaneFit fit;
+    fit.status = neighbourStatus(nb, n, 3, config);
+    if (fit.status == FitStatus::Ok)
+      fit = planeFromScatter(nb, n, search ? search->scatter(FeatureKind::Plane, qi, nb, n) : scatterOf(nb, n), config);
     if (fit.status != FitStatus::Ok) {
       ++out.stats.plane_rejected[statusIndex(fit.status)];
       continue;

@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
 
 #include "raillomer/factors/lidar_edge.h"
 #include "raillomer/factors/lidar_plane.h"
@@ -334,6 +336,51 @@ bool sameCorrespondences(const Correspondences& a, const Correspondences& b) {
 
 }  // namespace
 
+TEST_CASE("the search keeps a query's neighbour scatter only while its neighbours are the same points", "[lidar]") {
+  LocalMap map;
+  map.insertKeyframe(0, {}, {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(0, 1, 0)});
+  CorrespondenceSearch search;
+  search.bind(map, 0, 2, 5);
+  MapNeighbor nb[5];
+  const Eigen::Vector3d pts[5] = {{0, 0, 0}, {1, 0, 0.1}, {0, 1, 0}, {1, 1, 0.2}, {0.5, 0.3, -0.1}};
+  for (int i = 0; i < 5; ++i) nb[i].p_w = pts[i];
+  // The reference: the centroid and covariance eigen-decomposition of the five points.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) mean += p / 5.0;
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (const auto& p : pts) C += (p - mean) * (p - mean).transpose() / 5.0;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  const CorrespondenceSearch::Scatter first = search.scatter(FeatureKind::Plane, 1, nb, 5);
+  CHECK(search.stats().scatters_reused == 0);
+  CHECK((first.centroid - mean).norm() < 1e-12);
+  CHECK((first.eigenvalues - es.eigenvalues()).norm() < 1e-12);
+  CHECK(std::abs(first.eigenvectors.col(0).dot(es.eigenvectors().col(0))) == Approx(1.0).margin(1e-9));
+  // The same points again: kept, bit for bit.
+  const CorrespondenceSearch::Scatter again = search.scatter(FeatureKind::Plane, 1, nb, 5);
+  CHECK(search.stats().scatters_reused == 1);
+  CHECK(again.centroid == first.centroid);
+  CHECK(again.eigenvectors == first.eigenvectors);
+  // Another query index, another kind's slot, fewer points or one point moved: computed anew.
+  search.scatter(FeatureKind::Plane, 0, nb, 5);
+  search.scatter(FeatureKind::Plane, 1, nb, 4);
+  CHECK(search.stats().scatters_reused == 1);
+  nb[3].p_w.z() += 1e-9;
+  const CorrespondenceSearch::Scatter moved = search.scatter(FeatureKind::Plane, 1, nb, 5);
+  CHECK(search.stats().scatters_reused == 1);
+  CHECK(moved.centroid.z() != first.centroid.z());
+  // Outside what bind() sized: an error, not a write out of bounds.
+  CHECK_THROWS_AS(search.scatter(FeatureKind::Plane, 2, nb, 5), std::invalid_argument);
+  CHECK_THROWS_AS(search.scatter(FeatureKind::Edge, 0, nb, 5), std::invalid_argument);
+  // A changed map forgets the kept scatters.
+  nb[3].p_w.z() -= 1e-9;
+  search.scatter(FeatureKind::Plane, 1, nb, 5);
+  map.insertKeyframe(1, {}, {Eigen::Vector3d(5, 5, 5)});
+  search.bind(map, 0, 2, 5);
+  const int before = search.stats().scatters_reused;
+  search.scatter(FeatureKind::Plane, 1, nb, 5);
+  CHECK(search.stats().scatters_reused == before);
+}
+
 TEST_CASE("the neighbour cache gives the same correspondences as fresh searches and reuses them for small moves",
           "[lidar]") {
   std::mt19937 rng(21);
@@ -354,21 +401,28 @@ TEST_CASE("the neighbour cache gives the same correspondences as fresh searches 
   CorrespondenceSearch search;
   // A registration-like sequence of poses: moves of 1 m, 10 cm, 1 cm, 1 mm, 0.1 mm and back.
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  int reused_small_moves = 0;
+  int reused_small_moves = 0, scatters_reused_small_moves = 0;
   for (double step_m : {0.0, 1.0, 0.1, 0.01, 0.001, 0.0001, -1.111}) {
     T.translation() += Eigen::Vector3d(step_m, 0.5 * step_m, 0.1 * step_m);
     T.linear() = Eigen::AngleAxisd(0.01 * step_m, Eigen::Vector3d::UnitZ()).toRotationMatrix() * T.linear();
     const int reused_before = search.stats().reused;
+    const int scatters_before = search.stats().scatters_reused;
     const Correspondences cached = findCorrespondences(map, scan_edges, scan_planes, T, Eigen::Isometry3d::Identity(),
                                                        cfg, &search);
     const Correspondences fresh = findCorrespondences(map, scan_edges, scan_planes, T, Eigen::Isometry3d::Identity(), cfg);
     INFO("step " << step_m << " m: " << fresh.stats.summary());
     REQUIRE(fresh.planes.size() > 100);  // the comparison is not between empty sets
     REQUIRE(sameCorrespondences(cached, fresh));
-    if (std::abs(step_m) > 0.0 && std::abs(step_m) <= 0.01) reused_small_moves += search.stats().reused - reused_before;
+    if (std::abs(step_m) > 0.0 && std::abs(step_m) <= 0.01) {
+      reused_small_moves += search.stats().reused - reused_before;
+      scatters_reused_small_moves += search.stats().scatters_reused - scatters_before;
+    }
   }
-  // Moves of <= 1 cm against map spacings of ~0.2 m: most of the 3 x 600 queries are reused.
+  // Moves of <= 1 cm against map spacings of ~0.2 m: most of the 3 x 600 queries are reused,
+  // and most of their neighbour sets are the same points, whose scatter is kept (the
+  // correspondences above are equal to the fresh ones all the same).
   CHECK(reused_small_moves > 900);
+  CHECK(scatters_reused_small_moves > 500);
   // A changed map invalidates the cache: every query searches again, and the answers follow the
   // new map.
   map.insertKeyframe(1, map_edges, std::vector<Eigen::Vector3d>(map_planes.begin(), map_planes.begin() + 1000));

@@ -181,6 +181,7 @@ class CorrespondenceSearch {
   struct Stats {
     int searches = 0;  // k-d tree queries
     int reused = 0;    // queries answered from the cache
+    int scatters_reused = 0;  // neighbour scatters taken from the cache (same points as before)
   };
   const Stats& stats() const { return stats_; }
 
@@ -197,6 +198,20 @@ class CorrespondenceSearch {
   // Forgets every entry unless the map and its revision are those of the last call.
   void bind(const LocalMap& map, std::size_t num_edges, std::size_t num_planes, int k);
 
+  // Centroid and covariance eigen-decomposition (eigenvalues ascending, clamped at 0;
+  // eigenvectors in columns) of a neighbour set: what a line or plane fit takes from its points
+  // alone, before the config's tests.
+  struct Scatter {
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    Eigen::Vector3d eigenvalues = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d eigenvectors = Eigen::Matrix3d::Identity();
+  };
+  // The scatter of nb[0..count) (count <= the bound k), the neighbours of query `index` of that
+  // kind: the one kept from its last call when they are the same points in the same order (the
+  // registration's later outer iterations mostly find the same neighbours), else computed
+  // and kept. The same numbers either way.
+  const Scatter& scatter(FeatureKind kind, std::size_t index, const MapNeighbor* nb, int count);
+
  private:
   const LocalMap* map_ = nullptr;
   std::uint64_t revision_ = 0;
@@ -204,6 +219,9 @@ class CorrespondenceSearch {
   int m_ = 0;                                // candidates per query
   std::vector<Entry> entries_[2];            // [Edge, Plane]
   std::vector<MapNeighbor> candidates_[2];   // entry i's at [i * m_, (i + 1) * m_)
+  std::vector<Eigen::Vector3d> scatter_points_[2];  // query i's last scatter points at [i * k_, (i + 1) * k_)
+  std::vector<int> scatter_count_[2];               // how many (0: none)
+  std::vector<Scatter> scatters_[2];
   Stats stats_;
 };
 
