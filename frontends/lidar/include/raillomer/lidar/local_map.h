@@ -17,6 +17,9 @@
 //   RebuiltTree                  7.3 ms            0.96 us     16.2 ms   <- default
 //   PerKeyframeTrees             0.31 ms           4.0 us      38.6 ms
 //   DynamicTree                  1.5 ms            2.6 us      41.3 ms
+// Since then a full window's insertion evicts and inserts as one change, so the rebuilt tree
+// is built once per keyframe instead of twice: slide 8.98 -> 4.65 ms, keyframe 15.4 -> 11.3 ms
+// (medians of 3 alternating runs of both builds, 2026-12-14; the other organisations unchanged).
 // Queries dominate (2-3 k features x 5-15 outer iterations per scan), so the single rebuilt
 // tree wins overall by 2.4-3x; the incremental organisations pay their cheap updates back in
 // queries over several trees. The organisations:
