@@ -237,8 +237,7 @@ Olis::Impl::Impl(const OlisConfig& c, const OlisRig& r)
   wopts.solver = c.solver;
   window = std::make_unique<SlidingWindow>(wopts);
 
-  const bool rail_points = config.rail.rail_points != OlisRailConfig::RailPoints::kOff;
-  if (c.use_rail_plane || rail_points) {
+  if (c.use_rail_plane || config.rail.railPointsOn()) {
     if (!rig.T_track_l)
       throw std::invalid_argument(std::string("Olis: ") + (c.use_rail_plane ? "use_rail_plane" : "rail.rail_points") +
                                   " is on but the rig '" + cal.rig_name +
@@ -459,7 +458,7 @@ Olis::Impl::LidarResult Olis::Impl::frontEnd(const io::LidarFrame& f, const Eige
     out.has_rail = out.rail.found();
     if (out.has_rail) ++stats.rail_found;
     timing->rail_ms += rail_ms;
-    if (out.has_rail && config.rail.rail_points != OlisRailConfig::RailPoints::kOff) {
+    if (out.has_rail && config.rail.railPointsOn()) {
       // The rail heads are straight to a few mm over the 1 m of a map query (radius >= 350 m) and
       // are seen in every frame, where open country offers few other edges.
       std::vector<Eigen::Vector3f> heads = out.rail.left.points_l;
@@ -622,7 +621,7 @@ void Olis::Impl::keyframeAndMap(std::uint64_t k, const LidarResult& lr) {
   for (const auto& p : lr.edges_l) ew.push_back(T_w_l * p);
   for (const auto& p : lr.planes_l) pw.push_back(T_w_l * p);
   local_map.insertKeyframe(k, std::move(ew), std::move(pw));
-  if (config.rail.rail_points != OlisRailConfig::RailPoints::kOff) {
+  if (config.rail.railPointsOn()) {
     // Every keyframe, with or without rails, so that both maps hold the same keyframes.
     std::vector<Eigen::Vector3d> rw;
     rw.reserve(lr.rails_l.size());
@@ -725,7 +724,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
     // One neighbour cache for this frame's registration and its final correspondences (same map,
     // same features; lidar/correspondence.h).
     lidar::CorrespondenceSearch search, rail_search;
-    const bool use_rails = config.rail.rail_points != OlisRailConfig::RailPoints::kOff && !lr.rails_l.empty() &&
+    const bool use_rails = config.rail.railPointsOn() && !lr.rails_l.empty() &&
                            rail_map.numPoints(lidar::FeatureKind::Edge) > 0;
     lidar::LineMapTerm rails{&rail_map, &lr.rails_l, &rail_search};
     rails.vertical_only = config.rail.rail_points == OlisRailConfig::RailPoints::kVertical;  // W: up = +z

@@ -58,6 +58,19 @@ ConfigError loadError(const std::string& path) {
   return ConfigError("", 0, "", "", "");
 }
 
+// Loads `base` with `from` replaced by the whole line `to` from a temporary file `name`: the
+// error names that file, the line of `to` and the key. Returned for further checks.
+ConfigError errorOfEdit(const std::string& base, const std::string& from, const std::string& to,
+                        const std::string& name, const std::string& key) {
+  const std::string text = replaced(base, from, to);
+  const std::string path = writeTemp(name, text);
+  const ConfigError e = loadError(path);
+  CHECK(e.key() == key);
+  CHECK(e.line() == lineOf(text, to));
+  CHECK(e.file() == path);
+  return e;
+}
+
 }  // namespace
 
 TEST_CASE("shipped OLIS configurations load and the ablations differ only in their switch", "[pipeline][olis]") {
@@ -111,61 +124,33 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
     CHECK(e.line() == lineOf(text, "  min_interval_s: 0.5"));
   }
   SECTION("wrong type") {
-    const std::string text = replaced(base, "use_odometer: true", "use_odometer: often");
-    const std::string path = writeTemp("olis_type", text);
-    const ConfigError e = loadError(path);
-    CHECK(e.key() == "use_odometer");
-    CHECK(e.line() == lineOf(text, "use_odometer: often"));
+    const ConfigError e =
+        errorOfEdit(base, "use_odometer: true", "use_odometer: often", "olis_type", "use_odometer");
     CHECK(e.found() == "'often'");
   }
   SECTION("out of range") {
-    const std::string text = replaced(base, "  states: 8", "  states: 1");
-    const std::string path = writeTemp("olis_range", text);
-    const ConfigError e = loadError(path);
-    CHECK(e.key() == "window.states");
-    CHECK(e.line() == lineOf(text, "  states: 1"));
+    errorOfEdit(base, "  states: 8", "  states: 1", "olis_range", "window.states");
   }
   SECTION("front-end section value") {
-    const std::string text = replaced(base, "    plane_leaf_m: 0.6", "    plane_leaf_m: -0.6");
-    const std::string path = writeTemp("olis_leaf", text);
-    const ConfigError e = loadError(path);
-    CHECK(e.key() == "lidar.features.plane_leaf_m");
-    CHECK(e.line() == lineOf(text, "    plane_leaf_m: -0.6"));
+    errorOfEdit(base, "    plane_leaf_m: 0.6", "    plane_leaf_m: -0.6", "olis_leaf", "lidar.features.plane_leaf_m");
   }
   SECTION("LiDAR weight mode outside its choices") {
-    const std::string text = replaced(base, "    mode: scalar", "    mode: adaptive");
-    const std::string path = writeTemp("olis_weight_mode", text);
-    const ConfigError e = loadError(path);
-    CHECK(e.key() == "lidar.consistency_weight.mode");
-    CHECK(e.line() == lineOf(text, "    mode: adaptive"));
+    errorOfEdit(base, "    mode: scalar", "    mode: adaptive", "olis_weight_mode", "lidar.consistency_weight.mode");
   }
   SECTION("LiDAR weight clamp below 1") {
-    const std::string text = replaced(base, "    max_weight: 10.0", "    max_weight: 0.5");
-    const std::string path = writeTemp("olis_weight_clamp", text);
-    const ConfigError e = loadError(path);
-    CHECK(e.key() == "lidar.consistency_weight.max_weight");
-    CHECK(e.line() == lineOf(text, "    max_weight: 0.5"));
+    errorOfEdit(base, "    max_weight: 10.0", "    max_weight: 0.5",
+                "olis_weight_clamp", "lidar.consistency_weight.max_weight");
   }
   SECTION("negative rest keyframe interval") {
-    const std::string text = replaced(base, "  rest_interval_s: 0.0", "  rest_interval_s: -0.5");
-    const std::string path = writeTemp("olis_rest_interval", text);
-    const ConfigError e = loadError(path);
-    CHECK(e.key() == "keyframes.rest_interval_s");
-    CHECK(e.line() == lineOf(text, "  rest_interval_s: -0.5"));
+    errorOfEdit(base, "  rest_interval_s: 0.0", "  rest_interval_s: -0.5",
+                "olis_rest_interval", "keyframes.rest_interval_s");
   }
   SECTION("unknown rail point mode") {
-    const std::string text = replaced(base, "  rail_points: off", "  rail_points: edges");
-    const std::string path = writeTemp("olis_rail_points", text);
-    const ConfigError e = loadError(path);
-    CHECK(e.key() == "rail.rail_points");
-    CHECK(e.line() == lineOf(text, "  rail_points: edges"));
+    errorOfEdit(base, "  rail_points: off", "  rail_points: edges", "olis_rail_points", "rail.rail_points");
   }
   SECTION("non-positive rail point leaf") {
-    const std::string text = replaced(base, "  rail_point_leaf_m: 0.5", "  rail_point_leaf_m: 0");
-    const std::string path = writeTemp("olis_rail_point_leaf", text);
-    const ConfigError e = loadError(path);
-    CHECK(e.key() == "rail.rail_point_leaf_m");
-    CHECK(e.line() == lineOf(text, "  rail_point_leaf_m: 0"));
+    errorOfEdit(base, "  rail_point_leaf_m: 0.5", "  rail_point_leaf_m: 0",
+                "olis_rail_point_leaf", "rail.rail_point_leaf_m");
   }
   SECTION("missing file") {
     const ConfigError e = loadError("/nonexistent/olis.yaml");

@@ -138,6 +138,7 @@ struct OlisRailConfig {
   enum class RailPoints { kOff, kVertical, kLine };
   static const char* railPointsName(RailPoints mode);  // the config word: off, vertical, line
   RailPoints rail_points = RailPoints::kOff;
+  bool railPointsOn() const { return rail_points != RailPoints::kOff; }
   double rail_point_leaf_m = 0.5;
 };
 
