@@ -143,6 +143,8 @@ lidar:
                                  # LiDAR out for good (sim-hq-long diverged); 0.3 m admits the corrections
                                  # that fix it (0.1 / 0.2 / 0.3 m: RESULTS, OLIS)
   max_correction_deg: 0.5
+  reacquire_after_frames: 0      # 0 = off; N > 0: after N gated frames in a row the rotation gate is
+  reacquire_correction_deg: 0.5  # this until one is accepted (for a tight max_correction_deg; RESULTS)
   max_edge_factors: 40           # LiDAR factors per frame kept in the window (evenly subsampled)
   max_plane_factors: 120
   consistency_weight:            # scatter-matched weight of the window's edge/plane factors (olis_config.h)

@@ -155,6 +155,7 @@ struct Olis::Impl {
   // Scatter-matched weight of the window's edge/plane factors per axis of B (lidar.consistency_weight).
   Eigen::Vector3d lidar_consistency = Eigen::Vector3d::Ones();  // running mean of (correction / claimed)^2
   Eigen::Vector3d lidar_weight_b = Eigen::Vector3d::Ones();     // clamped, what the factors get
+  int gated_in_a_row = 0;  // registrations rejected by the gate since the last accepted one
   void updateConsistencyWeight(const Eigen::Vector3d& dp_w, const std::optional<Eigen::Matrix3d>& P_w,
                                const Eigen::Matrix3d& R_w_b);
   OlisRig rig;
@@ -749,15 +750,20 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       scan.correction_b = T_pred.rotation().transpose() * delta.head<3>();
       // Gate: over one 0.1 s frame the IMU/odometer prediction is good to centimetres; a larger
       // LiDAR correction is a wrong registration (repetitive or ambiguous structure).
-      if (correction_m > config.lidar.max_correction_m ||
-          correction_rad > config.lidar.max_correction_deg * kDegToRad) {
+      // A tight rotation gate widens after a run of gated frames (lidar.reacquire_after_frames).
+      const double gate_deg = config.lidar.rotationGateDeg(gated_in_a_row);
+      if (correction_m > config.lidar.max_correction_m || correction_rad > gate_deg * kDegToRad) {
         accepted = false;
         ++stats.registration_rejected;
+        ++gated_in_a_row;
         scan.registration = OlisScanReport::Registration::kRejected;
+      } else if (gate_deg > config.lidar.max_correction_deg && correction_rad > config.lidar.max_correction_deg * kDegToRad) {
+        ++stats.registration_reacquired;
       }
     }
     if (accepted) {
       ++stats.registration_ok;
+      gated_in_a_row = 0;
       const lidar::DegeneracyReport dr = lidar::analyzeDegeneracy(reg.information, config.lidar.degeneracy);
       const bool degenerate = dr.isDegenerate();
       scan.registration = OlisScanReport::Registration::kOk;

@@ -272,6 +272,12 @@ OlisConfig loadOlisConfig(const std::string& path) {
         s.number("registration_information_scale", "a number in (0, 1]", 0.0, true, 1.0);
     c.lidar.max_correction_m = s.positive("max_correction_m", "m");
     c.lidar.max_correction_deg = s.positive("max_correction_deg", "deg");
+    c.lidar.reacquire_after_frames = s.integer("reacquire_after_frames", "an integer >= 0 (0 = off)", 0);
+    c.lidar.reacquire_correction_deg = s.positive("reacquire_correction_deg", "deg");
+    if (c.lidar.reacquire_after_frames > 0 && c.lidar.reacquire_correction_deg < c.lidar.max_correction_deg)
+      throw ConfigError(path, yaml::lineOf(s.child("reacquire_correction_deg")), "lidar.reacquire_correction_deg",
+                        "at least max_correction_deg",
+                        std::to_string(c.lidar.reacquire_correction_deg));
     c.lidar.max_edge_factors = s.integer("max_edge_factors", "an integer >= 0", 0);
     c.lidar.max_plane_factors = s.integer("max_plane_factors", "an integer >= 0", 0);
     {

@@ -86,6 +86,12 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
   CHECK(full.window_states == no_rail.window_states);
   CHECK(full.window_states == no_odom.window_states);
   CHECK(full.lidar.max_plane_factors == no_odom.lidar.max_plane_factors);
+  // The rotation gate ships without re-acquisition, the same in all three.
+  for (const OlisConfig* c : {&full, &no_rail, &no_odom}) {
+    CHECK(c->lidar.max_correction_deg == 0.5);
+    CHECK(c->lidar.reacquire_after_frames == 0);
+    CHECK(c->lidar.rotationGateDeg(1000) == 0.5);
+  }
   CHECK(full.rail.track_mountings.count("sim-hq-longitudinal") == 1);
   CHECK(full.rail.track_mountings.count("sim-ch-lateral") == 1);
   // The files are identical apart from the name and the switch (so an ablation removes one thing).
@@ -133,6 +139,12 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
   }
   SECTION("front-end section value") {
     errorOfEdit(base, "    plane_leaf_m: 0.6", "    plane_leaf_m: -0.6", "olis_leaf", "lidar.features.plane_leaf_m");
+  }
+  SECTION("a re-acquisition gate tighter than the gate it widens") {
+    const ConfigError e = errorOfEdit(replaced(base, "  reacquire_after_frames: 0 ", "  reacquire_after_frames: 2 "),
+                                      "  reacquire_correction_deg: 0.5 ", "  reacquire_correction_deg: 0.1",
+                                      "olis_reacquire", "lidar.reacquire_correction_deg");
+    CHECK(e.found() == "0.100000");
   }
   SECTION("LiDAR weight mode outside its choices") {
     errorOfEdit(base, "    mode: scalar", "    mode: adaptive", "olis_weight_mode", "lidar.consistency_weight.mode");

@@ -259,6 +259,51 @@ TEST_CASE("the scatter-matched LiDAR weight is the clamped running mean of the r
   CHECK(scalar.ate.translation_m.rmse < 0.1);
 }
 
+TEST_CASE("a tight rotation gate widens after a run of gated frames and narrows on the next accepted one",
+          "[pipeline][olis]") {
+  using Reg = raillomer::pipeline::OlisScanReport::Registration;
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  // 0.15 deg: this run's rotation corrections from the prediction spread over 0.05-1.5 deg
+  // (median 0.17), so that the tight gate both accepts and rejects here.
+  config.lidar.max_correction_deg = 0.15;
+  config.lidar.reacquire_after_frames = 0;
+  const RunResult tight = run(config);
+  CHECK(tight.stats.registration_reacquired == 0);
+  for (const auto& r : tight.stats.scans)
+    if (r.registration == Reg::kOk) CHECK(r.correction_deg <= 0.15);
+
+  config.lidar.reacquire_after_frames = 2;
+  config.lidar.reacquire_correction_deg = 0.5;
+  const RunResult re = run(config);
+  INFO("tight: rejected " << tight.stats.registration_rejected << ", ok " << tight.stats.registration_ok
+                          << "; re-acquiring: rejected " << re.stats.registration_rejected << ", ok "
+                          << re.stats.registration_ok << " (" << re.stats.registration_reacquired << " widened)");
+  // Replayed from the report: the gate of a frame is the wide one after two or more gated frames
+  // in a row; an accepted frame ends the run, a failed registration neither ends nor extends it.
+  int in_a_row = 0;
+  std::size_t widened = 0, widened_gates = 0;
+  for (const auto& r : re.stats.scans) {
+    INFO("scan at t = " << r.t << ": " << raillomer::pipeline::registrationName(r.registration) << ", "
+                        << in_a_row << " gated before it");
+    const double gate = in_a_row >= 2 ? 0.5 : 0.15;
+    CHECK(config.lidar.rotationGateDeg(in_a_row) == gate);
+    if (r.registration == Reg::kOk) {
+      CHECK(r.correction_deg <= gate);
+      if (r.correction_deg > 0.15) ++widened;
+      if (gate > 0.15) ++widened_gates;
+      in_a_row = 0;
+    } else if (r.registration == Reg::kRejected) {
+      CHECK((r.correction_m > config.lidar.max_correction_m || r.correction_deg > gate));
+      ++in_a_row;
+    }
+  }
+  CHECK(widened == re.stats.registration_reacquired);
+  CHECK(widened > 0);        // the wide gate let some frames back in
+  CHECK(widened_gates > 0);  // frames accepted by the wide gate, each ending its run (the reset)
+  CHECK(re.stats.registration_rejected < tight.stats.registration_rejected);
+  CHECK(re.ate.translation_m.rmse < 0.1);  // the run test's bound
+}
+
 TEST_CASE("OLIS takes the LiDAR slot rate from the calibration when it states one, else from the config",
           "[pipeline][olis]") {
   OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");

@@ -145,6 +145,8 @@ struct OlisStats {
   std::size_t states = 0, keyframes = 0;
   std::size_t registration_ok = 0, registration_failed = 0;
   std::size_t registration_rejected = 0;  // correction from the prediction beyond the gate
+  // Accepted beyond max_correction_deg by the widened gate of a re-acquisition (lidar.reacquire_*).
+  std::size_t registration_reacquired = 0;
   std::size_t degenerate_frames = 0;   // frames with at least one degenerate direction
   std::size_t rail_found = 0, rail_factors = 0;
   std::size_t rail_edge_points = 0;    // rail-head points kept for matching (rail.rail_points)

@@ -108,6 +108,17 @@ struct OlisLidarConfig {
   // (m, deg); over a 0.1 s frame the prediction is good to centimetres.
   double max_correction_m = 0.1;
   double max_correction_deg = 0.5;
+  // Re-acquisition of a tight rotation gate: after reacquire_after_frames registrations in a row
+  // rejected by the gate (failed ones do not count, and do not reset the run), the rotation gate
+  // is reacquire_correction_deg until one is accepted. A tight gate alone locks the LiDAR out
+  // once the prediction has drifted past it. 0 = off (the gate is always max_correction_deg).
+  int reacquire_after_frames = 0;
+  double reacquire_correction_deg = 0.5;
+  // The rotation gate of the next frame after `rejected_in_a_row` gated frames (deg).
+  double rotationGateDeg(int rejected_in_a_row) const {
+    return reacquire_after_frames > 0 && rejected_in_a_row >= reacquire_after_frames ? reacquire_correction_deg
+                                                                                      : max_correction_deg;
+  }
   // Caps of LiDAR factors per frame in the window (count; taken evenly from the accepted ones).
   int max_edge_factors = 60;
   int max_plane_factors = 200;
