@@ -40,6 +40,7 @@ using raillomer::pipeline::OlisFrameTiming;
 // which fall on the IMU ticks, and a 100 Hz grid of ticks includes every 10 Hz frame end; memory
 // stays ~8 MB on a 25 km (1325 s) run instead of 34 MB at 400 Hz.
 constexpr double kGroundTruthRateHz = 100.0;
+constexpr double kRpeDeltaM = 10.0;  // segment length of the relative errors in ate.txt
 
 void usage(std::FILE* f) {
   std::fprintf(f,
@@ -342,11 +343,11 @@ int runRun(int argc, char** argv) {
         std::ostringstream a;
         std::snprintf(buf, sizeof buf,
                       "ATE after 4-DoF (yaw + translation) alignment (%zu poses, %.1f m of ground-truth path)\n"
-                      "  %-16s %10s %10s %10s %10s\n",
+                      "  %-28s %10s %10s %10s %10s\n",
                       ate.association.pairs.size(), dist, "", "rmse", "mean", "median", "max");
         a << buf;
         auto row = [&](const char* name, const raillomer::eval::ErrorStats& st) {
-          std::snprintf(buf, sizeof buf, "  %-16s %10.4f %10.4f %10.4f %10.4f\n", name, st.rmse, st.mean, st.median,
+          std::snprintf(buf, sizeof buf, "  %-28s %10.4f %10.4f %10.4f %10.4f\n", name, st.rmse, st.mean, st.median,
                         st.max);
           a << buf;
         };
@@ -359,6 +360,13 @@ int runRun(int argc, char** argv) {
         for (const auto& [ie, ig] : ate.association.pairs)
           tilt_deg.push_back(raillomer::pipeline::tiltError(traj[ie].q, groundtruth[ig].q) * 180.0 / M_PI);
         row("tilt [deg]", raillomer::eval::computeStats(tilt_deg));
+        // Relative errors over 10 m of track (a few frames at line speed): what the frame-to-frame
+        // constraints (IMU, odometer, rail plane) act on. Absent when the path is shorter.
+        if (dist >= kRpeDeltaM) {
+          const auto rpe = raillomer::eval::computeRpe(ate, kRpeDeltaM);
+          row("RPE 10 m rotation [deg/100m]", rpe.rotation_deg_per_100m);
+          row("RPE 10 m tilt [deg/100m]", rpe.tilt_deg_per_100m);
+        }
         std::snprintf(buf, sizeof buf, "  ATE RMSE / distance: %.4f %%\n",
                       dist > 0.0 ? 100.0 * ate.translation_m.rmse / dist : 0.0);
         a << buf;

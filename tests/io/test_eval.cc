@@ -203,7 +203,7 @@ TEST_CASE("ATE after Sim(3) alignment is zero for a scaled, moved copy, and reco
   CHECK(eval::computeAte(est, gt, eval::AlignMode::kSE3).translation_m.rmse > 1.0);
 }
 
-TEST_CASE("RPE reports a 1 % scale error as 1 % and a constant heading drift in deg/100m", "[eval]") {
+TEST_CASE("RPE reports a 1 % scale error as 1 %, a constant heading drift in deg/100m and a roll drift as tilt", "[eval]") {
   // Straight 500 m line at 1 m spacing; estimate 1 % too long: each 100 m segment is 101 m.
   std::vector<io::StampedPose> gt, est;
   for (int i = 0; i <= 500; ++i) {
@@ -227,6 +227,34 @@ TEST_CASE("RPE reports a 1 % scale error as 1 % and a constant heading drift in 
     drift[i].q = Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * M_PI / 180.0 * static_cast<double>(i), Eigen::Vector3d::UnitZ()));
   const auto rpe_rot = eval::computeRpe(eval::computeAte(drift, gt, eval::AlignMode::kNone), 100.0);
   CHECK(rpe_rot.rotation_deg_per_100m.mean == Approx(50.0).epsilon(1e-9));
+  CHECK(rpe_rot.tilt_deg_per_100m.max < 1e-9);  // a heading drift does not tilt
+
+  // A roll drift of 0.01 deg per metre about W's x under the heading drift about the body's z:
+  // q_i = Rx(0.01 i) Rz(0.5 i). A segment's error turns the up direction by the roll's 1 deg per
+  // 100 m exactly (the body yaw about z leaves z), while the whole rotation error is ~50 deg.
+  auto rolled = gt;
+  for (std::size_t i = 0; i < rolled.size(); ++i) {
+    const double k = static_cast<double>(i) * M_PI / 180.0;
+    rolled[i].q = Eigen::Quaterniond(Eigen::AngleAxisd(0.01 * k, Eigen::Vector3d::UnitX()) *
+                                     Eigen::AngleAxisd(0.5 * k, Eigen::Vector3d::UnitZ()));
+  }
+  const auto rpe_roll = eval::computeRpe(eval::computeAte(rolled, gt, eval::AlignMode::kNone), 100.0);
+  CHECK(rpe_roll.tilt_deg_per_100m.mean == Approx(1.0).epsilon(1e-9));
+  CHECK(rpe_roll.tilt_deg_per_100m.max == Approx(1.0).epsilon(1e-9));
+  CHECK(rpe_roll.rotation_deg_per_100m.mean > 49.0);
+
+  // On a vehicle pitched by 30 deg a drift about W's up is still no tilt: the up direction is
+  // taken in the ground truth's body frame, not the body's z.
+  auto pitched = gt, pitched_drift = gt;
+  const Eigen::Quaterniond pitch(Eigen::AngleAxisd(30.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()));
+  for (std::size_t i = 0; i < gt.size(); ++i) {
+    pitched[i].q = pitch;
+    pitched_drift[i].q = Eigen::Quaterniond(Eigen::AngleAxisd(0.5 * M_PI / 180.0 * static_cast<double>(i),
+                                                              Eigen::Vector3d::UnitZ())) * pitch;
+  }
+  const auto rpe_pitched = eval::computeRpe(eval::computeAte(pitched_drift, pitched, eval::AlignMode::kNone), 100.0);
+  CHECK(rpe_pitched.rotation_deg_per_100m.mean == Approx(50.0).epsilon(1e-9));
+  CHECK(rpe_pitched.tilt_deg_per_100m.max < 1e-9);
   CHECK_THROWS_AS(eval::computeRpe(ate, 1000.0), eval::EvaluationError);  // longer than the track
 }
 

@@ -88,7 +88,7 @@ RpeResult computeRpe(const AteResult& ate, double delta_m) {
   const auto& gt = ate.matched_groundtruth;
   const auto& est = ate.aligned_estimate;
   const auto& dist = ate.distance_m;
-  std::vector<double> t_err, r_err;
+  std::vector<double> t_err, r_err, tilt_err;
   std::size_t j = 0;
   for (std::size_t i = 0; i < gt.size(); ++i) {
     j = std::max(j, i);
@@ -99,6 +99,10 @@ RpeResult computeRpe(const AteResult& ate, double delta_m) {
     const Eigen::Isometry3d E = d_gt.inverse() * d_est;
     t_err.push_back(E.translation().norm() / delta_m * 100.0);
     r_err.push_back(angleRad(Eigen::Quaterniond(E.linear())) * kRadToDeg / delta_m * 100.0);
+    // E is expressed in the ground-truth frame of pose j, where W's up is R_gt_j^T z.
+    const Eigen::Vector3d up = gt[j].q.conjugate() * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d up_e = E.linear() * up;
+    tilt_err.push_back(std::atan2(up.cross(up_e).norm(), up.dot(up_e)) * kRadToDeg / delta_m * 100.0);
   }
   if (t_err.empty())
     throw EvaluationError("RPE over " + io::formatDouble(delta_m) + " m: the matched ground truth is only " +
@@ -106,6 +110,7 @@ RpeResult computeRpe(const AteResult& ate, double delta_m) {
   r.segments = t_err.size();
   r.translation_percent = computeStats(t_err);
   r.rotation_deg_per_100m = computeStats(r_err);
+  r.tilt_deg_per_100m = computeStats(tilt_err);
   return r;
 }
 

@@ -42,6 +42,11 @@ struct RpeResult {
   // |t(E)| / delta_m in percent, rotation error angle(E) / delta_m in deg per 100 m.
   ErrorStats translation_percent;
   ErrorStats rotation_deg_per_100m;
+  // The roll/pitch part of angle(E): the angle by which E's rotation turns the ground truth's up
+  // direction (W's z seen from the ground-truth pose j), in deg per 100 m. A heading drift alone
+  // leaves it 0; a relative constraint on the attitude (the rail plane between frames) shows here
+  // whether or not it can hold the absolute tilt.
+  ErrorStats tilt_deg_per_100m;
 };
 
 // RPE on the matched, aligned poses of an ATE result (alignment does not change relative
