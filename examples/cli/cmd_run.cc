@@ -360,12 +360,15 @@ int runRun(int argc, char** argv) {
         for (const auto& [ie, ig] : ate.association.pairs)
           tilt_deg.push_back(raillomer::pipeline::tiltError(traj[ie].q, groundtruth[ig].q) * 180.0 / M_PI);
         row("tilt [deg]", raillomer::eval::computeStats(tilt_deg));
-        // Relative errors over 10 m of track (a few frames at line speed): what the frame-to-frame
+        // Relative errors over kRpeDeltaM of track (a few frames at line speed): what the frame-to-frame
         // constraints (IMU, odometer, rail plane) act on. Absent when the path is shorter.
         if (dist >= kRpeDeltaM) {
           const auto rpe = raillomer::eval::computeRpe(ate, kRpeDeltaM);
-          row("RPE 10 m rotation [deg/100m]", rpe.rotation_deg_per_100m);
-          row("RPE 10 m tilt [deg/100m]", rpe.tilt_deg_per_100m);
+          char name[48];
+          std::snprintf(name, sizeof name, "RPE %g m rotation [deg/100m]", kRpeDeltaM);
+          row(name, rpe.rotation_deg_per_100m);
+          std::snprintf(name, sizeof name, "RPE %g m tilt [deg/100m]", kRpeDeltaM);
+          row(name, rpe.tilt_deg_per_100m);
         }
         std::snprintf(buf, sizeof buf, "  ATE RMSE / distance: %.4f %%\n",
                       dist > 0.0 ? 100.0 * ate.translation_m.rmse / dist : 0.0);
