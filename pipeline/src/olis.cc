@@ -757,8 +757,8 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
         ++stats.registration_rejected;
         ++gated_in_a_row;
         scan.registration = OlisScanReport::Registration::kRejected;
-      } else if (gate_deg > config.lidar.max_correction_deg && correction_rad > config.lidar.max_correction_deg * kDegToRad) {
-        ++stats.registration_reacquired;
+      } else if (correction_rad > config.lidar.max_correction_deg * kDegToRad) {
+        ++stats.registration_reacquired;  // passed only because the gate was widened
       }
     }
     if (accepted) {
