@@ -145,6 +145,8 @@ lidar:
   max_correction_deg: 0.5
   reacquire_after_frames: 0      # 0 = off; N > 0: after N gated frames in a row the rotation gate is
   reacquire_correction_deg: 0.5  # this until one is accepted (for a tight max_correction_deg; RESULTS)
+  tilt_information_fraction: 1.0  # 1 = off; f < 1: the frame's edge/plane factors keep f of their tilt
+                                 # information, a pose prior gives the rest back along translation + yaw
   max_edge_factors: 40           # LiDAR factors per frame kept in the window (evenly subsampled)
   max_plane_factors: 120
   consistency_weight:            # scatter-matched weight of the window's edge/plane factors (olis_config.h)

@@ -836,12 +836,31 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
         cs.edges.insert(cs.edges.end(), cr.edges.begin(), cr.edges.end());
         cs.planes.insert(cs.planes.end(), cr.planes.begin(), cr.planes.end());
       }
-      if (config.lidar.consistency_weight.mode == OlisLidarWeightConfig::Mode::kOff) {
+      const double tilt_f = config.lidar.tilt_information_fraction;
+      const bool weighted = config.lidar.consistency_weight.mode != OlisLidarWeightConfig::Mode::kOff;
+      if (!weighted && tilt_f == 1.0) {
         lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, config.lidar.registration.correspondence);
       } else {
+        // Variances times the scatter-matched weight, and over tilt_f (lidar.tilt_information_fraction).
         const Eigen::Matrix3d R = T_init.rotation();
+        const Eigen::Vector3d w_b = weighted ? lidar_weight_b : Eigen::Vector3d::Ones();
         lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, config.lidar.registration.correspondence,
-                                                R * lidar_weight_b.asDiagonal() * R.transpose());
+                                                R * (w_b / tilt_f).asDiagonal() * R.transpose());
+      }
+      if (tilt_f < 1.0 && !lidar_factors.empty()) {
+        // The factors now hold tilt_f of their information H; a linear prior at the registered
+        // pose gives the other 1 - tilt_f back along translation and yaw, marginalised over the
+        // tilt, so that roll and pitch lean less on the LiDAR. The factors' information is
+        // tilt_f H, hence the share (1 - tilt_f) / tilt_f of it.
+        lidar::PoseInformation pi;
+        const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T_init);
+        const double* params[1] = {x.data()};
+        for (const FactorPtr& fac : lidar_factors) pi.addFactor(*fac, params, 0);
+        if (const auto J = lidar::translationYawRows(pi.matrix(), T_init.rotation(), (1.0 - tilt_f) / tilt_f))
+          lidar_factors.push_back(std::make_shared<LinearFactor>(
+              "lidar_translation_yaw", std::vector<Key>{X(k)}, std::vector<ManifoldPtr>{manifolds::pose()},
+              std::vector<Eigen::VectorXd>{Eigen::VectorXd(x)}, Eigen::MatrixXd(*J), Eigen::VectorXd::Zero(4),
+              false));
       }
     }
   } else {

@@ -278,6 +278,8 @@ OlisConfig loadOlisConfig(const std::string& path) {
       throw ConfigError(path, yaml::lineOf(s.child("reacquire_correction_deg")), "lidar.reacquire_correction_deg",
                         "at least max_correction_deg",
                         std::to_string(c.lidar.reacquire_correction_deg));
+    c.lidar.tilt_information_fraction =
+        s.number("tilt_information_fraction", "a number in (0, 1] (1 = off)", 0.0, true, 1.0);
     c.lidar.max_edge_factors = s.integer("max_edge_factors", "an integer >= 0", 0);
     c.lidar.max_plane_factors = s.integer("max_plane_factors", "an integer >= 0", 0);
     {

@@ -91,6 +91,7 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
     CHECK(c->lidar.max_correction_deg == 0.5);
     CHECK(c->lidar.reacquire_after_frames == 0);
     CHECK(c->lidar.rotationGateDeg(1000) == 0.5);
+    CHECK(c->lidar.tilt_information_fraction == 1.0);
   }
   CHECK(full.rail.track_mountings.count("sim-hq-longitudinal") == 1);
   CHECK(full.rail.track_mountings.count("sim-ch-lateral") == 1);
@@ -145,6 +146,12 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
                                       "  reacquire_correction_deg: 0.5 ", "  reacquire_correction_deg: 0.1",
                                       "olis_reacquire", "lidar.reacquire_correction_deg");
     CHECK(e.found() == "0.100000");
+  }
+  SECTION("a tilt information fraction outside (0, 1]") {
+    errorOfEdit(base, "  tilt_information_fraction: 1.0 ", "  tilt_information_fraction: 0 ", "olis_tilt_zero",
+                "lidar.tilt_information_fraction");
+    errorOfEdit(base, "  tilt_information_fraction: 1.0 ", "  tilt_information_fraction: 1.5 ", "olis_tilt_big",
+                "lidar.tilt_information_fraction");
   }
   SECTION("LiDAR weight mode outside its choices") {
     errorOfEdit(base, "    mode: scalar", "    mode: adaptive", "olis_weight_mode", "lidar.consistency_weight.mode");

@@ -15,6 +15,7 @@
 #include "raillomer/eval/metrics.h"
 #include "raillomer/pipeline/olis.h"
 #include "raillomer/pipeline/olis_config.h"
+#include "raillomer/pipeline/olis_initializer.h"
 #include "raillomer/sim/scenario.h"
 #include "raillomer/sim/simulated_stream.h"
 #include "raillomer_catch.h"
@@ -399,4 +400,36 @@ TEST_CASE("rail-head points are matched against the rail map and become window f
   CHECK(no_plane.stats.rail_found > no_plane.stats.states / 2);
   CHECK(no_plane.stats.rail_factors == 0);
   CHECK(no_plane.stats.rail_edge_factors > 0);
+}
+
+TEST_CASE("a tilt information fraction below 1 leaves the tilt to the IMU and keeps translation and yaw",
+          "[pipeline][olis]") {
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  REQUIRE(config.lidar.tilt_information_fraction == 1.0);  // shipped off
+  const RunResult shipped = run(config);
+  config.lidar.tilt_information_fraction = 0.05;
+  const RunResult low = run(config);
+  // Roll/pitch error of the final states against the truth (W's z is up in both).
+  const Recording& rec = recording();
+  auto tiltRms = [&](const RunResult& r) {
+    double sum = 0.0;
+    std::size_t n = 0, j = 0;
+    for (const auto& s : r.states) {
+      while (j + 1 < rec.truth.size() && rec.truth[j + 1].t <= s.t + 1e-9) ++j;
+      if (std::fabs(rec.truth[j].t - s.t) > 1e-6) continue;
+      const double e = raillomer::pipeline::tiltError(Eigen::Quaterniond(s.T_w_b.rotation()), rec.truth[j].q);
+      sum += e * e;
+      ++n;
+    }
+    REQUIRE(n > 50);
+    return std::sqrt(sum / static_cast<double>(n)) * 180.0 / M_PI;
+  };
+  const double tilt_shipped = tiltRms(shipped), tilt_low = tiltRms(low);
+  INFO("tilt RMSE: shipped " << tilt_shipped << " deg, fraction 0.05 " << tilt_low << " deg; ATE "
+                             << shipped.ate.translation_m.rmse << " / " << low.ate.translation_m.rmse << " m");
+  // Measured 0.0355 against 0.0516 deg (0.69) and 0.0230 against 0.0216 m (1.07): the bounds
+  // leave room for rounding-level changes elsewhere, which move a run like this by some per cent.
+  CHECK(tilt_low < 0.8 * tilt_shipped);
+  CHECK(low.ate.translation_m.rmse < 1.25 * shipped.ate.translation_m.rmse);
+  CHECK(low.ate.translation_m.rmse < 0.1);  // the run test's bound
 }

@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include "raillomer/graph/errors.h"
@@ -114,6 +116,31 @@ std::size_t PoseInformation::addFactors(const std::vector<std::shared_ptr<Factor
     if (addFactor(*f, params.data(), block)) ++added;
   }
   return added;
+}
+
+std::optional<Eigen::Matrix<double, 4, 6>> translationYawRows(const Matrix6d& H, const Eigen::Matrix3d& R_w_b,
+                                                              double share) {
+  if (!H.allFinite() || !R_w_b.allFinite() || !(share > 0.0) || !std::isfinite(share))
+    throw std::invalid_argument("translationYawRows: H, R_w_b and share must be finite, share > 0");
+  // x_w = A x with A = diag(I, R_w_b) (orthonormal, so H_w = A^-T H A^-1 = A H A^T). Kept
+  // coordinates x_k = x_w[0, 1, 2, 5] = S x, tilt x_t = x_w[3, 4] = T x (S, T: those rows of A).
+  Eigen::Matrix<double, 4, 6> S = Eigen::Matrix<double, 4, 6>::Zero();
+  S.topLeftCorner<3, 3>().setIdentity();
+  S.row(3).tail<3>() = R_w_b.row(2);  // the z component of R_w_b dtheta
+  Eigen::Matrix<double, 2, 6> T = Eigen::Matrix<double, 2, 6>::Zero();
+  T.row(0).tail<3>() = R_w_b.row(0);
+  T.row(1).tail<3>() = R_w_b.row(1);
+  const Eigen::Matrix4d Hkk = S * H * S.transpose();
+  const Eigen::Matrix<double, 4, 2> Hkt = S * H * T.transpose();
+  const Eigen::Matrix2d Htt = T * H * T.transpose();
+  const Eigen::LDLT<Eigen::Matrix2d> ldlt(Htt);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) return std::nullopt;
+  // Marginal over the tilt: the information about x_k whatever the tilt (Schur complement).
+  const Eigen::Matrix4d M = share * (Hkk - Hkt * ldlt.solve(Hkt.transpose()));
+  const Eigen::LLT<Eigen::Matrix4d> llt(0.5 * (M + M.transpose()));
+  if (llt.info() != Eigen::Success) return std::nullopt;
+  // r = U x_k with U^T U = M.
+  return Eigen::Matrix<double, 4, 6>(Eigen::Matrix4d(llt.matrixU()) * S);
 }
 
 }  // namespace raillomer::lidar

@@ -5,6 +5,8 @@
 // the scene, so the unconstrained eigenvalue is small, not exactly zero.
 #include <cmath>
 #include <cstdio>
+#include <random>
+#include <stdexcept>
 
 #include <Eigen/Eigenvalues>
 
@@ -193,4 +195,59 @@ TEST_CASE("rotation length scale changes the units, not the degenerate direction
   CHECK((r.projectUpdate(unit(1)) - unit(1)).norm() < 0.05);
   cfg.rotation_length_scale_m = 0.0;
   CHECK_THROWS_AS(cfg.validate(), ConfigError);
+}
+
+// lidar::translationYawRows (lidar.tilt_information_fraction of OLIS): the rows hold nothing
+// about the tilt, and at every translation and yaw their information is share times the least
+// the scan's information gives over all tilts.
+TEST_CASE("translation and yaw rows give the information marginalised over the tilt", "[lidar][degeneracy]") {
+  const std::vector<PlaneObs> obs = planeObservations(lt::boxRoom());
+  // A pose with roll and pitch, so that the tilt axes (W's x and y) are not body axes.
+  Eigen::Isometry3d T_w_b = Eigen::Isometry3d::Identity();
+  T_w_b.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.5, -0.7, 0.3).normalized()).toRotationMatrix();
+  T_w_b.translation() = Eigen::Vector3d(-40.0, 7.0, 2.0);
+  const Eigen::Matrix3d& R = T_w_b.linear();
+  PoseInformation info;
+  for (const PlaneObs& o : obs) info.addPlanePoint(R * o.n, R, o.p, 1.0 / (0.05 * 0.05));
+  const Matrix6d& H = info.matrix();
+  const double share = 0.75;
+  const auto J = translationYawRows(H, R, share);
+  REQUIRE(J.has_value());
+  const Matrix6d P = J->transpose() * *J;
+  auto quad = [](const Matrix6d& M, const Vector6d& x) { return x.dot(M * x); };
+  // x = [dp, R^T (a, b, c)]: (a, b) the tilt, c the yaw, all as rotations about W's axes.
+  auto pose = [&](const Eigen::Vector3d& dp, const Eigen::Vector3d& rot_w) {
+    Vector6d x;
+    x << dp, R.transpose() * rot_w;
+    return x;
+  };
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Vector3d dp(g(rng), g(rng), g(rng));
+    const double yaw = 0.05 * g(rng);
+    // Nothing about the tilt: the prior is the same whatever (a, b).
+    const Vector6d t = pose(Eigen::Vector3d::Zero(), Eigen::Vector3d(g(rng), g(rng), 0.0));
+    CHECK(((*J) * t).norm() < 1e-9 * J->norm() * t.norm());
+    // The least of H over the tilt, found by solving for it: H's quadratic form in (a, b) at
+    // fixed dp and yaw is minimal where its gradient vanishes.
+    Eigen::Matrix2d A;
+    Eigen::Vector2d b;
+    const Vector6d x0 = pose(dp, Eigen::Vector3d(0.0, 0.0, yaw));
+    const Vector6d ea = pose(Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitX());
+    const Vector6d eb = pose(Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY());
+    A << quad(H, ea), ea.dot(H * eb), ea.dot(H * eb), quad(H, eb);
+    b << ea.dot(H * x0), eb.dot(H * x0);
+    const Eigen::Vector2d ab = -A.ldlt().solve(b);
+    const Vector6d x_min = x0 + ab(0) * ea + ab(1) * eb;
+    // Relative to the quadratic forms: rounding of sums of ~10^3 rows.
+    CHECK(std::fabs(quad(P, x0) - share * quad(H, x_min)) < 1e-9 * quad(H, x0));
+    // And it is the least: any other tilt gives H more.
+    const Vector6d x_other = x_min + 0.01 * g(rng) * ea + 0.01 * g(rng) * eb;
+    CHECK(quad(H, x_other) >= quad(H, x_min) - 1e-9 * quad(H, x0));
+    CHECK(quad(P, x0) <= share * quad(H, x0) * (1.0 + 1e-9));
+  }
+  // Nothing to give back: no information at all.
+  CHECK_FALSE(translationYawRows(Matrix6d::Zero(), R, 0.5).has_value());
+  CHECK_THROWS_AS(translationYawRows(H, R, 0.0), std::invalid_argument);
 }

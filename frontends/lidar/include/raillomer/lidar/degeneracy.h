@@ -26,6 +26,7 @@
 #include <array>
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -80,6 +81,16 @@ struct DegeneracyReport {
 };
 
 DegeneracyReport analyzeDegeneracy(const Matrix6d& information, const DegeneracyConfig& config);
+
+// Rows J (4 x 6, pose tangent [dp, dtheta] at a pose with rotation R_w_b) of a linear prior
+// whose information J^T J is `share` times what H says about translation and yaw whatever the
+// tilt: in the tangent x_w = [dp, R_w_b dtheta] (rotation vector in W), H_w marginalised over
+// the rotations about W's x and y (Schur complement), on [dp, rotation about W's z]. So the prior
+// says nothing about roll and pitch (J is zero along them), and at each translation and yaw its
+// quadratic form is share times the smallest H gives over the tilt. std::nullopt when H holds
+// no tilt, or the marginal is not positive definite.
+std::optional<Eigen::Matrix<double, 4, 6>> translationYawRows(const Matrix6d& H, const Eigen::Matrix3d& R_w_b,
+                                                              double share);
 
 // Accumulates H = sum J^T J of the 6-DoF pose block.
 class PoseInformation {
