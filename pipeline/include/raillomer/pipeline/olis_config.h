@@ -124,8 +124,9 @@ struct OlisLidarConfig {
   // information (variances / f) and a linear prior on X(k) at the registered pose gives the other
   // 1 - f back along translation and yaw, marginalised over the tilt (lidar::translationYawRows),
   // so the LiDAR claims less about roll and pitch and the IMU carries more of the tilt from frame
-  // to frame. Why: a scan's registration turns the tilt by ~0.1 deg from frame to frame, 25 times
-  // what its point information claims and what the gyro allows (RESULTS, OLIS). Points mode only.
+  // to frame. Why: a scan's registration turns the tilt by ~0.1 deg from frame to frame, several
+  // times what independent point errors would give and 25 times what the gyro allows (RESULTS,
+  // OLIS). Points mode only.
   double tilt_information_fraction = 1.0;
   // Caps of LiDAR factors per frame in the window (count; taken evenly from the accepted ones).
   int max_edge_factors = 60;
