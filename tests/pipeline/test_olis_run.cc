@@ -63,6 +63,7 @@ struct RunResult {
   raillomer::pipeline::OlisStats stats;
   std::vector<raillomer::pipeline::OlisStateEstimate> states;
   raillomer::eval::AteResult ate;
+  double tilt_rmse_deg = 0.0;  // roll/pitch error over the ATE's pairs, as `raillomer run` reports it
   std::size_t map_points = 0;
   std::string map_bytes;  // the written PCD map
 };
@@ -85,7 +86,15 @@ RunResult run(const OlisConfig& config) {
   std::ifstream in(map_path, std::ios::binary);
   r.map_bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   std::filesystem::remove(map_path);
-  r.ate = raillomer::eval::computeAte(olis.trajectory(), rec.truth, raillomer::eval::AlignMode::kYaw);
+  const auto traj = olis.trajectory();
+  r.ate = raillomer::eval::computeAte(traj, rec.truth, raillomer::eval::AlignMode::kYaw);
+  double sum = 0.0;
+  for (const auto& [ie, ig] : r.ate.association.pairs) {
+    const double e = raillomer::pipeline::tiltError(traj[ie].q, rec.truth[ig].q);  // W's z is up in both
+    sum += e * e;
+  }
+  if (!r.ate.association.pairs.empty())
+    r.tilt_rmse_deg = std::sqrt(sum / static_cast<double>(r.ate.association.pairs.size())) * 180.0 / M_PI;
   return r;
 }
 
@@ -409,22 +418,9 @@ TEST_CASE("a tilt information fraction below 1 leaves the tilt to the IMU and ke
   const RunResult shipped = run(config);
   config.lidar.tilt_information_fraction = 0.05;
   const RunResult low = run(config);
-  // Roll/pitch error of the final states against the truth (W's z is up in both).
-  const Recording& rec = recording();
-  auto tiltRms = [&](const RunResult& r) {
-    double sum = 0.0;
-    std::size_t n = 0, j = 0;
-    for (const auto& s : r.states) {
-      while (j + 1 < rec.truth.size() && rec.truth[j + 1].t <= s.t + 1e-9) ++j;
-      if (std::fabs(rec.truth[j].t - s.t) > 1e-6) continue;
-      const double e = raillomer::pipeline::tiltError(Eigen::Quaterniond(s.T_w_b.rotation()), rec.truth[j].q);
-      sum += e * e;
-      ++n;
-    }
-    REQUIRE(n > 50);
-    return std::sqrt(sum / static_cast<double>(n)) * 180.0 / M_PI;
-  };
-  const double tilt_shipped = tiltRms(shipped), tilt_low = tiltRms(low);
+  REQUIRE(shipped.ate.association.pairs.size() > 50);
+  REQUIRE(low.ate.association.pairs.size() > 50);
+  const double tilt_shipped = shipped.tilt_rmse_deg, tilt_low = low.tilt_rmse_deg;
   INFO("tilt RMSE: shipped " << tilt_shipped << " deg, fraction 0.05 " << tilt_low << " deg; ATE "
                              << shipped.ate.translation_m.rmse << " / " << low.ate.translation_m.rmse << " m");
   // Measured 0.0355 against 0.0516 deg (0.69) and 0.0230 against 0.0216 m (1.07): the bounds
