@@ -7,7 +7,7 @@ target_link_libraries(raillomer_data_test_main PUBLIC Catch2::Catch2)
 target_include_directories(raillomer_data_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 
 # Each module's tests: tests/<module>/CMakeLists.txt, added when it exists.
-foreach(module graph factors io sim frontends pipeline install)
+foreach(module graph factors io sim frontends pipeline install cli)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

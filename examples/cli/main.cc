@@ -14,7 +14,7 @@ std::vector<Command>& commands() {
 
 void printUsage() {
   std::printf("usage: raillomer <command> [options]\n\ncommands:\n");
-  for (const Command& c : commands()) std::printf("  %-10s %s\n", c.name, c.summary);
+  for (const Command& c : commands()) std::printf("  %-18s %s\n", c.name, c.summary);
   std::printf("\n`raillomer <command> --help` describes one command.\n");
 }
 }  // namespace
