@@ -729,9 +729,17 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
                            rail_map.numPoints(lidar::FeatureKind::Edge) > 0;
     lidar::LineMapTerm rails{&rail_map, &lr.rails_l, &rail_search};
     rails.vertical_only = config.rail.rail_points == OlisRailConfig::RailPoints::kVertical;  // W: up = +z
-    const lidar::RegistrationResult reg = lidar::registerScanToMap(local_map, lr.edges_l, lr.planes_l, T_pred, T_b_l,
-                                                                   config.lidar.registration, &search,
-                                                                   use_rails ? &rails : nullptr);
+    // This frame's registration settings: the configuration's, or with the grazing fallback.
+    lidar::RegistrationConfig registration = config.lidar.registration;
+    lidar::RegistrationResult reg = lidar::registerScanToMap(local_map, lr.edges_l, lr.planes_l, T_pred, T_b_l,
+                                                             registration, &search, use_rails ? &rails : nullptr);
+    if (!reg.ok && config.lidar.grazing_fallback_incidence_deg > 0.0) {
+      registration.correspondence.plane_min_incidence_deg = config.lidar.grazing_fallback_incidence_deg;
+      reg = lidar::registerScanToMap(local_map, lr.edges_l, lr.planes_l, T_pred, T_b_l, registration, &search,
+                                     use_rails ? &rails : nullptr);
+      ++stats.registration_grazing_fallback;
+      scan.grazing_fallback = true;
+    }
     bool use_points = config.lidar.window_factors == OlisLidarConfig::WindowFactors::kPoints;
     Eigen::Matrix<double, 6, 1> delta = Eigen::Matrix<double, 6, 1>::Zero();
     bool accepted = reg.ok;
@@ -815,7 +823,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
     }
     if (use_points) {
       lidar::Correspondences cs = lidar::findCorrespondences(local_map, lr.edges_l, lr.planes_l, T_init, T_b_l,
-                                                             config.lidar.registration.correspondence, &search);
+                                                             registration.correspondence, &search);
       auto thin = [](auto& v, int cap) {
         if (static_cast<int>(v.size()) <= cap) return;
         std::remove_reference_t<decltype(v)> out;
@@ -829,7 +837,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       if (use_rails) {
         // The rail heads' matches come on top of the (thinned) general ones, under the edge cap.
         lidar::Correspondences cr =
-            lidar::lineCorrespondences(rails, T_init, T_b_l, config.lidar.registration.correspondence);
+            lidar::lineCorrespondences(rails, T_init, T_b_l, registration.correspondence);
         thin(cr.edges, config.lidar.max_edge_factors);
         thin(cr.planes, config.lidar.max_edge_factors);
         stats.rail_edge_factors += cr.edges.size() + cr.planes.size();
@@ -839,12 +847,12 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       const double tilt_f = config.lidar.tilt_information_fraction;
       const bool weighted = config.lidar.consistency_weight.mode != OlisLidarWeightConfig::Mode::kOff;
       if (!weighted && tilt_f == 1.0) {
-        lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, config.lidar.registration.correspondence);
+        lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, registration.correspondence);
       } else {
         // Variances times the scatter-matched weight, and over tilt_f (lidar.tilt_information_fraction).
         const Eigen::Matrix3d R = T_init.rotation();
         const Eigen::Vector3d w_b = weighted ? lidar_weight_b : Eigen::Vector3d::Ones();
-        lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, config.lidar.registration.correspondence,
+        lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, registration.correspondence,
                                                 R * (w_b / tilt_f).asDiagonal() * R.transpose());
       }
       if (tilt_f < 1.0 && !lidar_factors.empty()) {

@@ -280,6 +280,16 @@ OlisConfig loadOlisConfig(const std::string& path) {
                         std::to_string(c.lidar.reacquire_correction_deg));
     c.lidar.tilt_information_fraction =
         s.number("tilt_information_fraction", "a number in (0, 1] (1 = off)", 0.0, true, 1.0);
+    c.lidar.grazing_fallback_incidence_deg = s.number(
+        "grazing_fallback_incidence_deg", "an angle in [0, 90) deg (0 = off)", 0.0, false, 90.0);
+    if (c.lidar.grazing_fallback_incidence_deg >= 90.0 ||
+        (c.lidar.grazing_fallback_incidence_deg > 0.0 &&
+         c.lidar.grazing_fallback_incidence_deg >= c.lidar.registration.correspondence.plane_min_incidence_deg))
+      throw ConfigError(path, yaml::lineOf(s.child("grazing_fallback_incidence_deg")),
+                        "lidar.grazing_fallback_incidence_deg",
+                        "0 (off) or an angle below lidar.registration.correspondence.plane_min_incidence_deg (" +
+                            std::to_string(c.lidar.registration.correspondence.plane_min_incidence_deg) + " deg)",
+                        std::to_string(c.lidar.grazing_fallback_incidence_deg));
     c.lidar.max_edge_factors = s.integer("max_edge_factors", "an integer >= 0", 0);
     c.lidar.max_plane_factors = s.integer("max_plane_factors", "an integer >= 0", 0);
     {

@@ -92,6 +92,7 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
     CHECK(c->lidar.reacquire_after_frames == 0);
     CHECK(c->lidar.rotationGateDeg(1000) == 0.5);
     CHECK(c->lidar.tilt_information_fraction == 1.0);
+    CHECK(c->lidar.grazing_fallback_incidence_deg == 4.0);
   }
   CHECK(full.rail.track_mountings.count("sim-hq-longitudinal") == 1);
   CHECK(full.rail.track_mountings.count("sim-ch-lateral") == 1);
@@ -152,6 +153,14 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
                 "lidar.tilt_information_fraction");
     errorOfEdit(base, "  tilt_information_fraction: 1.0 ", "  tilt_information_fraction: 1.5 ", "olis_tilt_big",
                 "lidar.tilt_information_fraction");
+  }
+  SECTION("a grazing fallback at or above the incidence it relaxes, or negative") {
+    const ConfigError e = errorOfEdit(base, "  grazing_fallback_incidence_deg: 4 ",
+                                      "  grazing_fallback_incidence_deg: 8 ", "olis_fallback_high",
+                                      "lidar.grazing_fallback_incidence_deg");
+    CHECK(e.found() == "8.000000");
+    errorOfEdit(base, "  grazing_fallback_incidence_deg: 4 ", "  grazing_fallback_incidence_deg: -1 ",
+                "olis_fallback_negative", "lidar.grazing_fallback_incidence_deg");
   }
   SECTION("LiDAR weight mode outside its choices") {
     errorOfEdit(base, "    mode: scalar", "    mode: adaptive", "olis_weight_mode", "lidar.consistency_weight.mode");

@@ -429,3 +429,28 @@ TEST_CASE("a tilt information fraction below 1 leaves the tilt to the IMU and ke
   CHECK(low.ate.translation_m.rmse < 1.25 * shipped.ate.translation_m.rmse);
   CHECK(low.ate.translation_m.rmse < 0.1);  // the run test's bound
 }
+
+TEST_CASE("the grazing fallback tries every failed registration again at the lower incidence",
+          "[pipeline][olis]") {
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  REQUIRE(config.lidar.grazing_fallback_incidence_deg == 4.0);  // shipped: 4 deg under the 8 deg cut
+  // A strict incidence cut makes the short run's registrations fail for want of plane matches
+  // (its ground is what the cut removes); the shipped 8 deg is then the fallback.
+  config.lidar.registration.correspondence.plane_min_incidence_deg = 30.0;
+  config.lidar.grazing_fallback_incidence_deg = 0.0;
+  const RunResult off = run(config);
+  CHECK(off.stats.registration_grazing_fallback == 0);
+  config.lidar.grazing_fallback_incidence_deg = 8.0;
+  const RunResult on = run(config);
+  INFO("off: failed " << off.stats.registration_failed << ", ok " << off.stats.registration_ok << "; on: retried "
+                      << on.stats.registration_grazing_fallback << ", failed " << on.stats.registration_failed
+                      << ", ok " << on.stats.registration_ok);
+  REQUIRE(off.stats.registration_failed > 0);
+  // Every failure was retried (a frame that still fails counts in both), and the matches at the
+  // lower incidence rescue some of them.
+  CHECK(on.stats.registration_grazing_fallback >= on.stats.registration_failed);
+  CHECK(on.stats.registration_failed < on.stats.registration_grazing_fallback);
+  CHECK(on.stats.registration_failed < off.stats.registration_failed);
+  // The bound of the short run's accuracy test (ATE RMSE below 0.1 m over ~25 m).
+  CHECK(on.ate.translation_m.rmse < 0.1);
+}

@@ -105,6 +105,7 @@ struct OlisScanReport {
   int edge_features = 0, plane_features = 0;    // of the scan
   int matched_edges = 0, matched_planes = 0;    // correspondences in the registration's last round
   int matched_rail_points = 0;                   // rail-head points matched to the rail map (rail.rail_points)
+  bool grazing_fallback = false;  // registered a second time at lidar.grazing_fallback_incidence_deg
   // Plane features of that round refused because their 5 map neighbours were not all within
   // max_neighbor_distance_m (the map does not cover them), or because the fitted plane is seen
   // at grazing incidence (plane_min_incidence_deg).
@@ -147,6 +148,9 @@ struct OlisStats {
   std::size_t registration_rejected = 0;  // correction from the prediction beyond the gate
   // Accepted beyond max_correction_deg by the widened gate of a re-acquisition (lidar.reacquire_*).
   std::size_t registration_reacquired = 0;
+  // Registrations that failed at plane_min_incidence_deg and were tried again at
+  // lidar.grazing_fallback_incidence_deg (whatever the second try gave).
+  std::size_t registration_grazing_fallback = 0;
   std::size_t degenerate_frames = 0;   // frames with at least one degenerate direction
   std::size_t rail_found = 0, rail_factors = 0;
   std::size_t rail_edge_points = 0;    // rail-head points kept for matching (rail.rail_points)

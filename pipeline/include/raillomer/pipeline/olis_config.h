@@ -124,10 +124,18 @@ struct OlisLidarConfig {
   // information (variances / f) and a linear prior on X(k) at the registered pose gives the other
   // 1 - f back along translation and yaw, marginalised over the tilt (lidar::translationYawRows),
   // so the LiDAR claims less about roll and pitch and the IMU carries more of the tilt from frame
-  // to frame. Why: a scan's registration turns the tilt by ~0.1 deg from frame to frame, several
-  // times what independent point errors would give and 25 times what the gyro allows (RESULTS,
-  // OLIS). Points mode only.
+  // to frame. Why: a scan's registration turns the tilt by ~0.1 deg from frame to frame (as much
+  // as its information claims: `raillomer check-registration`), 25 times what the gyro allows
+  // (RESULTS, OLIS). Points mode only.
   double tilt_information_fraction = 1.0;
+  // Grazing fallback, deg; 0 = off, else in (0, registration.correspondence.plane_min_incidence_deg).
+  // A registration that fails (too few correspondences) is tried once more with planes admitted
+  // down to this incidence; the frame's window factors then use the same setting. Why: in open
+  // country most plane features lie on the ground 13-26 m ahead, at 4-8 deg from a sensor 1.7-1.9 m
+  // up, and the 8 deg cut that keeps the ground's viewpoint-dependent height out leaves too few
+  // matches: on sim-hq-long the registration fails on 35-53 % of the frames even from the true
+  // pose (`raillomer check-registration`). A failed frame gives the window nothing, not even yaw.
+  double grazing_fallback_incidence_deg = 0.0;
   // Caps of LiDAR factors per frame in the window (count; taken evenly from the accepted ones).
   int max_edge_factors = 60;
   int max_plane_factors = 200;
