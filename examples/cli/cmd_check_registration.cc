@@ -7,12 +7,9 @@
 #include <string>
 
 #include "commands.h"
-#include "raillomer/graph/errors.h"
-#include "raillomer/io/errors.h"
 #include "raillomer/io/text_format.h"
 #include "raillomer/pipeline/olis_config.h"
 #include "raillomer/pipeline/registration_check.h"
-#include "raillomer/sim/config_error.h"
 #include "raillomer/sim/scenario.h"
 
 namespace {
@@ -91,17 +88,9 @@ int runCheckRegistration(int argc, char** argv) {
                           raillomer::pipeline::checkRegistrationAtTruth(scenario, config, options))
                           .c_str());
     return 0;
-  } catch (const raillomer::ConfigError& e) {
-    std::fprintf(stderr, "check-registration: %s\n", e.what());
-    return 1;
-  } catch (const raillomer::sim::ConfigError& e) {
-    std::fprintf(stderr, "check-registration: %s\n", e.what());
-    return 1;
-  } catch (const raillomer::io::DataError& e) {
-    std::fprintf(stderr, "check-registration: %s\n", e.what());
-    return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "check-registration: error: %s\n", e.what());
+    // Configuration, scenario and data errors name their file, line and key in what().
+    std::fprintf(stderr, "check-registration: %s\n", e.what());
     return 1;
   }
 }
