@@ -12,8 +12,11 @@
 // and whether the information it reports (RegistrationResult::information, which the degeneracy
 // test and the window's LiDAR factors rely on) predicts that scatter.
 //
-// Not covered: the rail-head line term (rail.rail_points) and the window (IMU, odometer, rail
-// plane): use `raillomer run` for those.
+// Not covered: the rail-head line term (rail.rail_points), the window (IMU, odometer, rail plane),
+// OLIS's second try of a failed registration (lidar.grazing_fallback_incidence_deg: the check
+// reports the registration at the configured plane_min_incidence_deg; a copy of the
+// configuration with that lowered shows the fallback's) and keyframes while standing
+// (keyframes.rest_interval_s): use `raillomer run` for those.
 #include <functional>
 #include <string>
 #include <vector>
