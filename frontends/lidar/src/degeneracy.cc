@@ -1,5 +1,6 @@
 #include "raillomer/lidar/degeneracy.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -118,29 +119,54 @@ std::size_t PoseInformation::addFactors(const std::vector<std::shared_ptr<Factor
   return added;
 }
 
+std::optional<Eigen::MatrixXd> marginalRowsW(const Matrix6d& H, const Eigen::Matrix3d& R_w_b,
+                                             const std::array<bool, 6>& keep_w, double share) {
+  if (!H.allFinite() || !R_w_b.allFinite() || !(share > 0.0) || !std::isfinite(share))
+    throw std::invalid_argument("marginalRowsW: H, R_w_b and share must be finite, share > 0");
+  // x_w = A x with A = diag(I, R_w_b) (orthonormal, so H_w = A^-T H A^-1 = A H A^T). Kept
+  // coordinates x_k = S x, marginalised ones x_m = M x (S, M: those rows of A).
+  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Identity();
+  A.bottomRightCorner<3, 3>() = R_w_b;
+  const int nk = static_cast<int>(std::count(keep_w.begin(), keep_w.end(), true));
+  if (nk == 0 || nk == 6) throw std::invalid_argument("marginalRowsW: keep 1 to 5 of the 6 coordinates");
+  Eigen::MatrixXd S(nk, 6), M(6 - nk, 6);
+  for (int i = 0, ik = 0, im = 0; i < 6; ++i) {
+    if (keep_w[std::size_t(i)]) S.row(ik++) = A.row(i);
+    else M.row(im++) = A.row(i);
+  }
+  const Eigen::MatrixXd Hkk = S * H * S.transpose(), Hkm = S * H * M.transpose(), Hmm = M * H * M.transpose();
+  // Eigenvalues below this share of the largest of H count as none (rounding of sums of ~10^3 rows).
+  const double tiny = 1e-12 * std::max(H.cwiseAbs().maxCoeff(), std::numeric_limits<double>::min());
+  // Marginal over x_m: the information about x_k whatever x_m (Schur complement, with the
+  // pseudo-inverse of Hmm: coordinates H says nothing about drop out).
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> em(Hmm);
+  Eigen::MatrixXd Hmm_pinv = Eigen::MatrixXd::Zero(Hmm.rows(), Hmm.cols());
+  for (Eigen::Index i = 0; i < Hmm.rows(); ++i)
+    if (em.eigenvalues()(i) > tiny)
+      Hmm_pinv += em.eigenvectors().col(i) * em.eigenvectors().col(i).transpose() / em.eigenvalues()(i);
+  const Eigen::MatrixXd Mk = share * (Hkk - Hkm * Hmm_pinv * Hkm.transpose());
+  // r = D^1/2 U^T x_k over the eigen-directions of Mk that hold information.
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ek(0.5 * (Mk + Mk.transpose()));
+  std::vector<Eigen::Index> rows;
+  for (Eigen::Index i = 0; i < ek.eigenvalues().size(); ++i)
+    if (ek.eigenvalues()(i) > share * tiny) rows.push_back(i);
+  if (rows.empty()) return std::nullopt;
+  Eigen::MatrixXd J(static_cast<Eigen::Index>(rows.size()), 6);
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    J.row(static_cast<Eigen::Index>(r)) =
+        std::sqrt(ek.eigenvalues()(rows[r])) * ek.eigenvectors().col(rows[r]).transpose() * S;
+  return J;
+}
+
 std::optional<Eigen::Matrix<double, 4, 6>> translationYawRows(const Matrix6d& H, const Eigen::Matrix3d& R_w_b,
                                                               double share) {
   if (!H.allFinite() || !R_w_b.allFinite() || !(share > 0.0) || !std::isfinite(share))
     throw std::invalid_argument("translationYawRows: H, R_w_b and share must be finite, share > 0");
-  // x_w = A x with A = diag(I, R_w_b) (orthonormal, so H_w = A^-T H A^-1 = A H A^T). Kept
-  // coordinates x_k = x_w[0, 1, 2, 5] = S x, tilt x_t = x_w[3, 4] = T x (S, T: those rows of A).
-  Eigen::Matrix<double, 4, 6> S = Eigen::Matrix<double, 4, 6>::Zero();
-  S.topLeftCorner<3, 3>().setIdentity();
-  S.row(3).tail<3>() = R_w_b.row(2);  // the z component of R_w_b dtheta
-  Eigen::Matrix<double, 2, 6> T = Eigen::Matrix<double, 2, 6>::Zero();
-  T.row(0).tail<3>() = R_w_b.row(0);
-  T.row(1).tail<3>() = R_w_b.row(1);
-  const Eigen::Matrix4d Hkk = S * H * S.transpose();
-  const Eigen::Matrix<double, 4, 2> Hkt = S * H * T.transpose();
-  const Eigen::Matrix2d Htt = T * H * T.transpose();
-  const Eigen::LDLT<Eigen::Matrix2d> ldlt(Htt);
-  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().array() > 0.0).all()) return std::nullopt;
-  // Marginal over the tilt: the information about x_k whatever the tilt (Schur complement).
-  const Eigen::Matrix4d M = share * (Hkk - Hkt * ldlt.solve(Hkt.transpose()));
-  const Eigen::LLT<Eigen::Matrix4d> llt(0.5 * (M + M.transpose()));
-  if (llt.info() != Eigen::Success) return std::nullopt;
-  // r = U x_k with U^T U = M.
-  return Eigen::Matrix<double, 4, 6>(Eigen::Matrix4d(llt.matrixU()) * S);
+  const auto J = marginalRowsW(H, R_w_b, {true, true, true, false, false, true}, share);
+  if (!J) return std::nullopt;
+  Eigen::Matrix<double, 4, 6> J4 = Eigen::Matrix<double, 4, 6>::Zero();  // zero rows where the marginal is rank-deficient
+  J4.topRows(J->rows()) = *J;
+  return J4;
 }
 
 }  // namespace raillomer::lidar

@@ -3,6 +3,8 @@
 // constrains all six directions; a bare cylinder seen from its axis also loses the roll about it.
 // Normals are fitted to the scan points around each feature (as a map would), not taken from
 // the scene, so the unconstrained eigenvalue is small, not exactly zero.
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -250,4 +252,71 @@ TEST_CASE("translation and yaw rows give the information marginalised over the t
   // Nothing to give back: no information at all.
   CHECK_FALSE(translationYawRows(Matrix6d::Zero(), R, 0.5).has_value());
   CHECK_THROWS_AS(translationYawRows(H, R, 0.0), std::invalid_argument);
+}
+
+// lidar::marginalRowsW: the rows hold nothing about the marginalised coordinates of the W tangent
+// [dp, R dtheta], and at every kept one their information is share times the least H gives over
+// the marginalised ones. Two masks: the height alone, and the height with the tilt (what OLIS's
+// lidar.vertical_information_fraction gives back: horizontal translation and yaw). A tunnel's
+// rank-deficient H (nothing along its axis) gives rows that say nothing along the axis either.
+TEST_CASE("marginal rows hold H's information over the kept W coordinates whatever the others", "[lidar][degeneracy]") {
+  Eigen::Isometry3d T_w_b = Eigen::Isometry3d::Identity();
+  T_w_b.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d(-0.2, 0.6, 0.8).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d& R = T_w_b.linear();
+  auto quad = [](const Matrix6d& M, const Vector6d& x) { return x.dot(M * x); };
+  // Unit tangent of coordinate i of x_w = [dp, R dtheta].
+  auto wdir = [&](int i) {
+    Vector6d x = Vector6d::Zero();
+    if (i < 3) x(i) = 1.0;
+    else x.tail<3>() = R.transpose().col(i - 3);
+    return x;
+  };
+  std::mt19937 rng(11);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const std::array<bool, 6> height{true, true, false, true, true, true};
+  const std::array<bool, 6> vertical{true, true, false, false, false, true};
+  for (const auto& keep : {height, vertical}) {
+    for (const bool tunnel : {false, true}) {
+      const int kept = static_cast<int>(std::count(keep.begin(), keep.end(), true));
+      INFO((tunnel ? "tunnel" : "box room") << ", " << kept << " coordinates kept");
+      const std::vector<PlaneObs> obs = planeObservations(tunnel ? lt::tunnel(true) : lt::boxRoom());
+      PoseInformation info;
+      for (const PlaneObs& o : obs) info.addPlanePoint(R * o.n, R, o.p, 1.0 / (0.05 * 0.05));
+      // The tunnel's H is small along its axis (body x, in W R e_x), not zero (the scene's far
+      // end): projected out, so that H is rank-deficient there as a degenerate scan's prior is.
+      const Vector6d axis = (Vector6d() << R.col(0), 0, 0, 0).finished();
+      const Matrix6d Q = Matrix6d::Identity() - axis * axis.transpose();
+      const Matrix6d H = tunnel ? Matrix6d(Q * info.matrix() * Q) : info.matrix();
+      const double share = 0.4;
+      const auto J = marginalRowsW(H, R, keep, share);
+      REQUIRE(J.has_value());
+      CHECK(J->cols() == 6);
+      // In the tunnel one kept combination (the axis with the marginalised coordinates free) is blind.
+      CHECK(J->rows() == (tunnel ? kept - 1 : kept));
+      const Matrix6d P = J->transpose() * *J;
+      Eigen::Matrix<double, 6, Eigen::Dynamic> E(6, 6 - kept);
+      for (int i = 0, m = 0; i < 6; ++i)
+        if (!keep[std::size_t(i)]) E.col(m++) = wdir(i);
+      CHECK((*J * E).norm() < 1e-9 * J->norm());
+      if (tunnel) CHECK(quad(P, axis) < 1e-9 * H.norm());
+      for (int trial = 0; trial < 50; ++trial) {
+        Vector6d x0 = Vector6d::Zero();
+        for (int i = 0; i < 6; ++i)
+          if (keep[std::size_t(i)]) x0 += (i < 3 ? 1.0 : 0.05) * g(rng) * wdir(i);
+        // The least of H over the marginalised coordinates: where its gradient along them vanishes.
+        const Eigen::VectorXd a = -(E.transpose() * H * E).ldlt().solve(E.transpose() * H * x0);
+        const Vector6d x_min = x0 + E * a;
+        // Relative to the quadratic forms: rounding of sums of ~10^3 rows.
+        CHECK(std::fabs(quad(P, x0) - share * quad(H, x_min)) < 1e-9 * quad(H, x0) + 1e-12 * H.norm());
+        // Whatever the marginalised coordinates, the same.
+        Eigen::VectorXd other(6 - kept);
+        for (int m = 0; m < other.size(); ++m) other(m) = g(rng);
+        CHECK(std::fabs(quad(P, x0 + E * other) - quad(P, x0)) < 1e-9 * quad(H, x0) + 1e-9 * H.norm());
+      }
+    }
+  }
+  CHECK_FALSE(marginalRowsW(Matrix6d::Zero(), R, height, 0.5).has_value());
+  CHECK_THROWS_AS(marginalRowsW(Matrix6d::Identity(), R, height, 0.0), std::invalid_argument);
+  CHECK_THROWS_AS(marginalRowsW(Matrix6d::Identity(), R, {true, true, true, true, true, true}, 0.5),
+                  std::invalid_argument);
 }

@@ -82,13 +82,25 @@ struct DegeneracyReport {
 
 DegeneracyReport analyzeDegeneracy(const Matrix6d& information, const DegeneracyConfig& config);
 
+// Rows J (k x 6, pose tangent [dp, dtheta] at a pose with rotation R_w_b) of a linear prior whose
+// information J^T J is `share` times what H says about the kept coordinates whatever the others:
+// in the tangent x_w = [dp, R_w_b dtheta] (translation and rotation vector in W), H_w
+// marginalised (Schur complement) over the coordinates whose keep_w is false. k = the number
+// kept (1 to 5; else std::invalid_argument). J is zero along the marginalised coordinates. Its
+// rows are sqrt(lambda) u^T over the eigen-directions of the marginal that hold information (so
+// a rank-deficient H, e.g. a degenerate scan's, gives fewer rows; the pseudo-inverse stands for
+// the inverse where H says nothing about a marginalised coordinate). std::nullopt when the
+// marginal holds nothing.
+std::optional<Eigen::MatrixXd> marginalRowsW(const Matrix6d& H, const Eigen::Matrix3d& R_w_b,
+                                             const std::array<bool, 6>& keep_w, double share);
+
 // Rows J (4 x 6, pose tangent [dp, dtheta] at a pose with rotation R_w_b) of a linear prior
 // whose information J^T J is `share` times what H says about translation and yaw whatever the
 // tilt: in the tangent x_w = [dp, R_w_b dtheta] (rotation vector in W), H_w marginalised over
 // the rotations about W's x and y (Schur complement), on [dp, rotation about W's z]. So the prior
 // says nothing about roll and pitch (J is zero along them), and at each translation and yaw its
-// quadratic form is share times the smallest H gives over the tilt. std::nullopt when H holds
-// no tilt, or the marginal is not positive definite.
+// quadratic form is share times the smallest H gives over the tilt (marginalRowsW; zero rows at
+// the end where the marginal is rank-deficient). std::nullopt when the marginal holds nothing.
 std::optional<Eigen::Matrix<double, 4, 6>> translationYawRows(const Matrix6d& H, const Eigen::Matrix3d& R_w_b,
                                                               double share);
 
