@@ -2,6 +2,7 @@
 #include "raillomer/pipeline/olis.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -52,6 +53,9 @@ using Vector6d = factors::PreintegratedImuOdom::Vector6d;
 // Two times closer than this are the same instant (1 ns: the resolution of the file formats).
 constexpr double kSameTimeS = 1e-9;
 constexpr double kDegToRad = M_PI / 180.0;
+// Coordinates of the W tangent [dp, R dtheta] that lidar.vertical_information_fraction gives back
+// in full: the horizontal translation and the yaw (not the height, roll and pitch).
+constexpr std::array<bool, 6> kKeepHorizontal{true, true, false, false, false, true};
 
 double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -811,6 +815,17 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
             J.row(static_cast<Eigen::Index>(r)) =
                 std::sqrt(es.eigenvalues()[keep[r]] * config.lidar.registration_information_scale) *
                 es.eigenvectors().col(keep[r]).transpose() * Eigen::Matrix<double, 6, 6>(dvec.asDiagonal());
+          const double vert_g = config.lidar.vertical_information_fraction;
+          if (vert_g < 1.0) {
+            // g of the prior, and the other 1 - g marginalised over the height and the tilt
+            // (lidar.vertical_information_fraction).
+            const Eigen::Matrix<double, 6, 6> Hr = J.transpose() * J;
+            const auto Jh = lidar::marginalRowsW(Hr, T_init.rotation(), kKeepHorizontal, 1.0 - vert_g);
+            Eigen::MatrixXd Js(J.rows() + (Jh ? Jh->rows() : 0), 6);
+            Js.topRows(J.rows()) = std::sqrt(vert_g) * J;
+            if (Jh) Js.bottomRows(Jh->rows()) = *Jh;
+            J = Js;
+          }
           lidar_factors.push_back(std::make_shared<LinearFactor>(
               "lidar_registration_prior", std::vector<Key>{X(k)}, std::vector<ManifoldPtr>{manifolds::pose()},
               std::vector<Eigen::VectorXd>{poseToAmbient(T_init)}, J, Eigen::VectorXd::Zero(J.rows()), false));
@@ -845,30 +860,41 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
         cs.planes.insert(cs.planes.end(), cr.planes.begin(), cr.planes.end());
       }
       const double tilt_f = config.lidar.tilt_information_fraction;
+      const double vert_g = config.lidar.vertical_information_fraction;
+      const double kept = std::min(tilt_f, vert_g);  // the config allows one of the two below 1
       const bool weighted = config.lidar.consistency_weight.mode != OlisLidarWeightConfig::Mode::kOff;
-      if (!weighted && tilt_f == 1.0) {
+      if (!weighted && kept == 1.0) {
         lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, registration.correspondence);
       } else {
-        // Variances times the scatter-matched weight, and over tilt_f (lidar.tilt_information_fraction).
+        // Variances times the scatter-matched weight, and over the kept share
+        // (lidar.tilt_information_fraction or lidar.vertical_information_fraction).
         const Eigen::Matrix3d R = T_init.rotation();
         const Eigen::Vector3d w_b = weighted ? lidar_weight_b : Eigen::Vector3d::Ones();
         lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, registration.correspondence,
-                                                R * (w_b / tilt_f).asDiagonal() * R.transpose());
+                                                R * (w_b / kept).asDiagonal() * R.transpose());
       }
-      if (tilt_f < 1.0 && !lidar_factors.empty()) {
-        // The factors now hold tilt_f of their information H; a linear prior at the registered
-        // pose gives the other 1 - tilt_f back along translation and yaw, marginalised over the
-        // tilt, so that roll and pitch lean less on the LiDAR. The factors' information is
-        // tilt_f H, hence the share (1 - tilt_f) / tilt_f of it.
+      if (kept < 1.0 && !lidar_factors.empty()) {
+        // The factors now hold `kept` of their information H; a linear prior at the registered
+        // pose gives the other 1 - kept back, marginalised over the tilt (translation and yaw
+        // rows) or over the height and the tilt (horizontal translation and yaw rows), so that
+        // roll and pitch, or also the height, lean less on the LiDAR. The factors' information
+        // is kept H, hence the share (1 - kept) / kept of it.
         lidar::PoseInformation pi;
         const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T_init);
         const double* params[1] = {x.data()};
         for (const FactorPtr& fac : lidar_factors) pi.addFactor(*fac, params, 0);
-        if (const auto J = lidar::translationYawRows(pi.matrix(), T_init.rotation(), (1.0 - tilt_f) / tilt_f))
+        const double share = (1.0 - kept) / kept;
+        std::optional<Eigen::MatrixXd> J;
+        if (tilt_f < 1.0) {
+          if (const auto Jt = lidar::translationYawRows(pi.matrix(), T_init.rotation(), share)) J = Eigen::MatrixXd(*Jt);
+        } else {
+          J = lidar::marginalRowsW(pi.matrix(), T_init.rotation(), kKeepHorizontal, share);
+        }
+        if (J)
           lidar_factors.push_back(std::make_shared<LinearFactor>(
-              "lidar_translation_yaw", std::vector<Key>{X(k)}, std::vector<ManifoldPtr>{manifolds::pose()},
-              std::vector<Eigen::VectorXd>{Eigen::VectorXd(x)}, Eigen::MatrixXd(*J), Eigen::VectorXd::Zero(4),
-              false));
+              tilt_f < 1.0 ? "lidar_translation_yaw" : "lidar_horizontal", std::vector<Key>{X(k)},
+              std::vector<ManifoldPtr>{manifolds::pose()}, std::vector<Eigen::VectorXd>{Eigen::VectorXd(x)}, *J,
+              Eigen::VectorXd::Zero(J->rows()), false));
       }
     }
   } else {

@@ -280,6 +280,13 @@ OlisConfig loadOlisConfig(const std::string& path) {
                         std::to_string(c.lidar.reacquire_correction_deg));
     c.lidar.tilt_information_fraction =
         s.number("tilt_information_fraction", "a number in (0, 1] (1 = off)", 0.0, true, 1.0);
+    c.lidar.vertical_information_fraction =
+        s.number("vertical_information_fraction", "a number in (0, 1] (1 = off)", 0.0, true, 1.0);
+    if (c.lidar.vertical_information_fraction < 1.0 && c.lidar.tilt_information_fraction < 1.0)
+      throw ConfigError(path, yaml::lineOf(s.child("vertical_information_fraction")),
+                        "lidar.vertical_information_fraction",
+                        "1 (off) while lidar.tilt_information_fraction is below 1 (one of the two at a time)",
+                        std::to_string(c.lidar.vertical_information_fraction));
     c.lidar.grazing_fallback_incidence_deg = s.number(
         "grazing_fallback_incidence_deg", "an angle in [0, 90) deg (0 = off)", 0.0, false, 90.0);
     if (c.lidar.grazing_fallback_incidence_deg >= 90.0 ||

@@ -92,6 +92,7 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
     CHECK(c->lidar.reacquire_after_frames == 0);
     CHECK(c->lidar.rotationGateDeg(1000) == 0.5);
     CHECK(c->lidar.tilt_information_fraction == 1.0);
+    CHECK(c->lidar.vertical_information_fraction == 1.0);
     CHECK(c->lidar.grazing_fallback_incidence_deg == 4.0);
   }
   CHECK(full.rail.track_mountings.count("sim-hq-longitudinal") == 1);
@@ -153,6 +154,17 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
                 "lidar.tilt_information_fraction");
     errorOfEdit(base, "  tilt_information_fraction: 1.0 ", "  tilt_information_fraction: 1.5 ", "olis_tilt_big",
                 "lidar.tilt_information_fraction");
+  }
+  SECTION("a vertical information fraction outside (0, 1], or with the tilt fraction") {
+    errorOfEdit(base, "  vertical_information_fraction: 1.0 ", "  vertical_information_fraction: 0 ",
+                "olis_vertical_zero", "lidar.vertical_information_fraction");
+    errorOfEdit(base, "  vertical_information_fraction: 1.0 ", "  vertical_information_fraction: 1.5 ",
+                "olis_vertical_big", "lidar.vertical_information_fraction");
+    const ConfigError e =
+        errorOfEdit(replaced(base, "  tilt_information_fraction: 1.0 ", "  tilt_information_fraction: 0.5 "),
+                    "  vertical_information_fraction: 1.0 ", "  vertical_information_fraction: 0.5 ",
+                    "olis_vertical_and_tilt", "lidar.vertical_information_fraction");
+    CHECK(e.found() == "0.500000");
   }
   SECTION("a grazing fallback at or above the incidence it relaxes, or negative") {
     const ConfigError e = errorOfEdit(base, "  grazing_fallback_incidence_deg: 4 ",

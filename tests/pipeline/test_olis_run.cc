@@ -430,6 +430,25 @@ TEST_CASE("a tilt information fraction below 1 leaves the tilt to the IMU and ke
   CHECK(low.ate.translation_m.rmse < 0.1);  // the run test's bound
 }
 
+TEST_CASE("a vertical information fraction below 1 leaves height, roll and pitch to the IMU and odometer",
+          "[pipeline][olis]") {
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  REQUIRE(config.lidar.vertical_information_fraction == 1.0);  // shipped off
+  const RunResult shipped = run(config);
+  config.lidar.vertical_information_fraction = 1e-6;
+  const RunResult low = run(config);
+  REQUIRE(shipped.ate.association.pairs.size() > 50);
+  REQUIRE(low.ate.association.pairs.size() > 50);
+  INFO("tilt RMSE: shipped " << shipped.tilt_rmse_deg << " deg, fraction 1e-6 " << low.tilt_rmse_deg << " deg; ATE "
+                             << shipped.ate.translation_m.rmse << " / " << low.ate.translation_m.rmse << " m");
+  // Measured 0.0402 against 0.0516 deg (0.78): the tilt follows the gyro and the accelerometer,
+  // not the frame-to-frame scatter of the registration. The bound leaves room for rounding-level
+  // changes elsewhere, which move a run like this by some per cent. The ATE rises on this short
+  // run (0.0275 against 0.0216 m): the option is shipped off, and only the run test's bound holds.
+  CHECK(low.tilt_rmse_deg < 0.9 * shipped.tilt_rmse_deg);
+  CHECK(low.ate.translation_m.rmse < 0.1);
+}
+
 TEST_CASE("the grazing fallback tries every failed registration again at the lower incidence",
           "[pipeline][olis]") {
   OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");

@@ -128,6 +128,23 @@ struct OlisLidarConfig {
   // as its information claims: `raillomer check-registration`), 25 times what the gyro allows
   // (RESULTS, OLIS). Points mode only.
   double tilt_information_fraction = 1.0;
+  // Share of the window's LiDAR information kept about the vertical directions (the height, and
+  // the rotations about W's horizontal axes), in (0, 1]; 1 = off. With g < 1 the frame's edge/plane
+  // factors carry g of their information and a linear prior on X(k) at the registered pose gives
+  // the other 1 - g back along the horizontal translation and the yaw, marginalised over the
+  // height and the tilt (lidar::marginalRowsW); in frames whose registration enters as a pose prior
+  // (degenerate, or window_factors registration_prior) that prior is split the same way. So the
+  // height, roll and pitch follow the IMU and the odometer (gravity, and the speed along the body's
+  // x axis), and the LiDAR keeps what only it sees: the horizontal position and the heading.
+  // Why: a chain of scan-to-map registrations carries any viewpoint-dependent bias of the ground
+  // into the map (on ballasted track the sleepers shade the ballast between them more the
+  // farther the ground is seen), and on a straight only the accelerometer bias prior holds the
+  // tilt against it: sim-hq-long's estimate climbs against the truth at ~4 mrad. Measured with
+  // g = 1e-6: sim-hq-long 0.191 -> 0.086 % (vertical RMSE 31.9 -> 14.7 m), but the heading and
+  // the scale lose what the LiDAR's tilt gave them elsewhere (sim-ch-tunnel 0.127 -> 0.514 %,
+  // sim-ch-long 0.159 -> 0.412 %), so it ships off (RESULTS, "Experiments of the
+  // vertical-information revision"). Not together with tilt_information_fraction < 1.
+  double vertical_information_fraction = 1.0;
   // Grazing fallback, deg; 0 = off, else in (0, registration.correspondence.plane_min_incidence_deg).
   // A registration that fails (too few correspondences) is tried once more with planes admitted
   // down to this incidence; the frame's window factors then use the same setting. Why: in open
