@@ -310,9 +310,9 @@ int runRun(int argc, char** argv) {
                   st.plane_features / n, st.lidar_factors / n);
     summary << buf;
     std::snprintf(buf, sizeof buf,
-                  "  registration ok %zu (%zu by a widened gate), failed %zu, rejected by the gate %zu, retried at the grazing fallback %zu; degenerate frames %zu; rail plane found %zu/%zu (%.1f %%), "
+                  "  registration ok %zu (%zu by a widened gate), failed %zu, rejected by the gate %zu, retried at the grazing fallback %zu, vertical from the IMU/odometer %zu; degenerate frames %zu; rail plane found %zu/%zu (%.1f %%), "
                   "rail factors %zu, rail-head points (%s) /frame %.1f (%.1f factors); failed solves %zu; wheel slip %zu episodes, %zu frames\n",
-                  st.registration_ok, st.registration_reacquired, st.registration_failed, st.registration_rejected, st.registration_grazing_fallback, st.degenerate_frames, st.rail_found, st.states,
+                  st.registration_ok, st.registration_reacquired, st.registration_failed, st.registration_rejected, st.registration_grazing_fallback, st.vertical_withheld_frames, st.degenerate_frames, st.rail_found, st.states,
                   100.0 * st.rail_found / n, st.rail_factors, raillomer::pipeline::OlisRailConfig::railPointsName(config.rail.rail_points), st.rail_edge_points / n, st.rail_edge_factors / n,
                   st.failed_solves, st.slip_episodes, st.slip_frames);
     summary << buf;

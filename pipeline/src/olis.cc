@@ -719,6 +719,11 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
   // 3. Registration from the prediction, degeneracy-aware, then the window's LiDAR factors.
   t0 = Clock::now();
   Eigen::Isometry3d T_init = T_pred;
+  // lidar.vertical_information_fraction in this frame (always, or while the LiDAR recedes from
+  // what it sees: the predicted velocity along L's x axis; the lever arm's share is negligible).
+  const bool vertical_withheld = config.lidar.verticalFractionApplies(
+      (T_pred.rotation() * T_b_l.rotation()).transpose() * v_pred);
+  const double vert_g = vertical_withheld ? config.lidar.vertical_information_fraction : 1.0;
   std::vector<FactorPtr> lidar_factors;
   OlisScanReport scan;
   scan.t = t1;
@@ -785,6 +790,20 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       updateConsistencyWeight(delta.head<3>(), P_w, T_pred.rotation());
       scan.degenerate_directions = dr.num_degenerate;
       delta = dr.projectUpdate(delta);
+      // The registered pose (the projected update): the anchor of the registration's pose prior.
+      Eigen::Isometry3d T_reg = T_pred;
+      T_reg.translation() += delta.head<3>();
+      T_reg.linear() = T_pred.rotation() * so3::exp<double>(Eigen::Vector3d(delta.tail<3>()));
+      if (vertical_withheld) {
+        ++stats.vertical_withheld_frames;
+        // The LiDAR's height and tilt are not the window's (lidar.vertical_information_fraction):
+        // the new state starts there at the IMU/odometer prediction, not at the registration. The
+        // window's few damped LM steps hardly move a direction this weakly constrained, so a
+        // start at the registered height and tilt would keep them.
+        delta(2) = 0.0;
+        const Eigen::Vector3d rot_w = T_pred.rotation() * delta.tail<3>();
+        delta.tail<3>() = T_pred.rotation().transpose() * Eigen::Vector3d(0.0, 0.0, rot_w.z());
+      }
       if (degenerate) ++stats.degenerate_frames;
       T_init.translation() = T_pred.translation() + delta.head<3>();
       T_init.linear() = T_pred.rotation() * so3::exp<double>(Eigen::Vector3d(delta.tail<3>()));
@@ -815,12 +834,11 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
             J.row(static_cast<Eigen::Index>(r)) =
                 std::sqrt(es.eigenvalues()[keep[r]] * config.lidar.registration_information_scale) *
                 es.eigenvectors().col(keep[r]).transpose() * Eigen::Matrix<double, 6, 6>(dvec.asDiagonal());
-          const double vert_g = config.lidar.vertical_information_fraction;
           if (vert_g < 1.0) {
             // g of the prior, and the other 1 - g marginalised over the height and the tilt
             // (lidar.vertical_information_fraction).
             const Eigen::Matrix<double, 6, 6> Hr = J.transpose() * J;
-            const auto Jh = lidar::marginalRowsW(Hr, T_init.rotation(), kKeepHorizontal, 1.0 - vert_g);
+            const auto Jh = lidar::marginalRowsW(Hr, T_reg.rotation(), kKeepHorizontal, 1.0 - vert_g);
             Eigen::MatrixXd Js(J.rows() + (Jh ? Jh->rows() : 0), 6);
             Js.topRows(J.rows()) = std::sqrt(vert_g) * J;
             if (Jh) Js.bottomRows(Jh->rows()) = *Jh;
@@ -828,7 +846,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
           }
           lidar_factors.push_back(std::make_shared<LinearFactor>(
               "lidar_registration_prior", std::vector<Key>{X(k)}, std::vector<ManifoldPtr>{manifolds::pose()},
-              std::vector<Eigen::VectorXd>{poseToAmbient(T_init)}, J, Eigen::VectorXd::Zero(J.rows()), false));
+              std::vector<Eigen::VectorXd>{poseToAmbient(T_reg)}, J, Eigen::VectorXd::Zero(J.rows()), false));
         }
         use_points = false;
       }
@@ -860,7 +878,6 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
         cs.planes.insert(cs.planes.end(), cr.planes.begin(), cr.planes.end());
       }
       const double tilt_f = config.lidar.tilt_information_fraction;
-      const double vert_g = config.lidar.vertical_information_fraction;
       const double kept = std::min(tilt_f, vert_g);  // the config allows one of the two below 1
       const bool weighted = config.lidar.consistency_weight.mode != OlisLidarWeightConfig::Mode::kOff;
       if (!weighted && kept == 1.0) {

@@ -287,6 +287,10 @@ OlisConfig loadOlisConfig(const std::string& path) {
                         "lidar.vertical_information_fraction",
                         "1 (off) while lidar.tilt_information_fraction is below 1 (one of the two at a time)",
                         std::to_string(c.lidar.vertical_information_fraction));
+    const std::string vw = s.string("vertical_information_when", {"always", "receding"});
+    c.lidar.vertical_information_when = vw == "always" ? OlisLidarConfig::VerticalWhen::kAlways
+                                                       : OlisLidarConfig::VerticalWhen::kReceding;
+    c.lidar.receding_min_speed_mps = s.positive("receding_min_speed_mps", "m/s");
     c.lidar.grazing_fallback_incidence_deg = s.number(
         "grazing_fallback_incidence_deg", "an angle in [0, 90) deg (0 = off)", 0.0, false, 90.0);
     if (c.lidar.grazing_fallback_incidence_deg >= 90.0 ||

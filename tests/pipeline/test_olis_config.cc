@@ -15,6 +15,7 @@ namespace {
 using raillomer::ConfigError;
 using raillomer::pipeline::loadOlisConfig;
 using raillomer::pipeline::OlisConfig;
+using raillomer::pipeline::OlisLidarConfig;
 
 const std::string kConfigDir = RAILLOMER_SOURCE_CONFIG_DIR;
 
@@ -92,7 +93,13 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
     CHECK(c->lidar.reacquire_after_frames == 0);
     CHECK(c->lidar.rotationGateDeg(1000) == 0.5);
     CHECK(c->lidar.tilt_information_fraction == 1.0);
-    CHECK(c->lidar.vertical_information_fraction == 1.0);
+    CHECK(c->lidar.vertical_information_fraction == 1e-6);
+    CHECK(c->lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kReceding);
+    CHECK(c->lidar.receding_min_speed_mps == 1.0);
+    // Receding: only while the LiDAR moves against its view axis (x of L) faster than 1 m/s.
+    CHECK(c->lidar.verticalFractionApplies(Eigen::Vector3d(-1.5, 0.3, 0.0)));
+    CHECK_FALSE(c->lidar.verticalFractionApplies(Eigen::Vector3d(-0.5, 0.0, 0.0)));
+    CHECK_FALSE(c->lidar.verticalFractionApplies(Eigen::Vector3d(20.0, 0.0, 0.0)));
     CHECK(c->lidar.grazing_fallback_incidence_deg == 4.0);
   }
   CHECK(full.rail.track_mountings.count("sim-hq-longitudinal") == 1);
@@ -155,16 +162,32 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
     errorOfEdit(base, "  tilt_information_fraction: 1.0 ", "  tilt_information_fraction: 1.5 ", "olis_tilt_big",
                 "lidar.tilt_information_fraction");
   }
-  SECTION("a vertical information fraction outside (0, 1], or with the tilt fraction") {
-    errorOfEdit(base, "  vertical_information_fraction: 1.0 ", "  vertical_information_fraction: 0 ",
-                "olis_vertical_zero", "lidar.vertical_information_fraction");
-    errorOfEdit(base, "  vertical_information_fraction: 1.0 ", "  vertical_information_fraction: 1.5 ",
-                "olis_vertical_big", "lidar.vertical_information_fraction");
+  SECTION("a vertical information fraction outside (0, 1], or with the tilt fraction; a bad when or speed") {
+    const std::string key = "  vertical_information_fraction: 1.0e-6 ";
+    errorOfEdit(base, key, "  vertical_information_fraction: 0 ", "olis_vertical_zero",
+                "lidar.vertical_information_fraction");
+    errorOfEdit(base, key, "  vertical_information_fraction: 1.5 ", "olis_vertical_big",
+                "lidar.vertical_information_fraction");
     const ConfigError e =
-        errorOfEdit(replaced(base, "  tilt_information_fraction: 1.0 ", "  tilt_information_fraction: 0.5 "),
-                    "  vertical_information_fraction: 1.0 ", "  vertical_information_fraction: 0.5 ",
-                    "olis_vertical_and_tilt", "lidar.vertical_information_fraction");
+        errorOfEdit(replaced(base, "  tilt_information_fraction: 1.0 ", "  tilt_information_fraction: 0.5 "), key,
+                    "  vertical_information_fraction: 0.5 ", "olis_vertical_and_tilt",
+                    "lidar.vertical_information_fraction");
     CHECK(e.found() == "0.500000");
+    errorOfEdit(base, "  vertical_information_when: receding ", "  vertical_information_when: sometimes ",
+                "olis_vertical_when", "lidar.vertical_information_when");
+    errorOfEdit(base, "  receding_min_speed_mps: 1.0 ", "  receding_min_speed_mps: 0 ", "olis_receding_speed",
+                "lidar.receding_min_speed_mps");
+  }
+  SECTION("the vertical fraction applies always, or while receding, and never at 1") {
+    OlisLidarConfig l;
+    l.vertical_information_fraction = 0.5;
+    l.vertical_information_when = OlisLidarConfig::VerticalWhen::kAlways;
+    CHECK(l.verticalFractionApplies(Eigen::Vector3d(5.0, 0.0, 0.0)));
+    l.vertical_information_when = OlisLidarConfig::VerticalWhen::kReceding;
+    CHECK_FALSE(l.verticalFractionApplies(Eigen::Vector3d(5.0, 0.0, 0.0)));
+    CHECK(l.verticalFractionApplies(Eigen::Vector3d(-5.0, 0.0, 0.0)));
+    l.vertical_information_fraction = 1.0;
+    CHECK_FALSE(l.verticalFractionApplies(Eigen::Vector3d(-5.0, 0.0, 0.0)));
   }
   SECTION("a grazing fallback at or above the incidence it relaxes, or negative") {
     const ConfigError e = errorOfEdit(base, "  grazing_fallback_incidence_deg: 4 ",

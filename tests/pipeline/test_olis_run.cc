@@ -24,6 +24,7 @@ namespace {
 
 using raillomer::pipeline::Olis;
 using raillomer::pipeline::OlisConfig;
+using raillomer::pipeline::OlisLidarConfig;
 
 const std::string kConfigDir = RAILLOMER_SOURCE_CONFIG_DIR;
 // Seconds of data: 2 s standing (the initializer's span), then ~7 s accelerating at 1 m/s^2 to
@@ -36,26 +37,30 @@ struct Recording {
   raillomer::pipeline::OlisRig rig;
 };
 
+// The first `seconds` of a scenario's simulated messages, and its truth every 4th IMU tick.
+Recording record(const std::string& scenario_name, double seconds) {
+  Recording r;
+  const auto scenario = raillomer::sim::loadScenario(
+      raillomer::sim::resolveScenarioPath(scenario_name, raillomer::sim::defaultConfigDir()));
+  raillomer::sim::SensorSelection sensors;
+  sensors.lidar = true;
+  raillomer::sim::SimulatedStream stream(scenario, sensors);
+  std::size_t tick = 0;
+  stream.setGroundTruthSink([&](const raillomer::io::GroundTruthState& s) {
+    if (tick++ % 4 == 0) r.truth.push_back({s.t, s.p_w_b, s.q_w_b});
+  });
+  while (auto m = stream.next()) {
+    if (raillomer::io::messageTime(*m) > seconds) break;
+    r.messages.push_back(std::move(*m));
+  }
+  r.rig.calibration = stream.calibration();
+  r.rig.T_track_l = scenario.rig.T_v_b * scenario.rig.T_b_l;
+  return r;
+}
+
+// The first kDataS seconds of sim-test-straight, shared by most cases.
 const Recording& recording() {
-  static const Recording rec = [] {
-    Recording r;
-    const auto scenario = raillomer::sim::loadScenario(
-        raillomer::sim::resolveScenarioPath("sim-test-straight", raillomer::sim::defaultConfigDir()));
-    raillomer::sim::SensorSelection sensors;
-    sensors.lidar = true;
-    raillomer::sim::SimulatedStream stream(scenario, sensors);
-    std::size_t tick = 0;
-    stream.setGroundTruthSink([&](const raillomer::io::GroundTruthState& s) {
-      if (tick++ % 4 == 0) r.truth.push_back({s.t, s.p_w_b, s.q_w_b});
-    });
-    while (auto m = stream.next()) {
-      if (raillomer::io::messageTime(*m) > kDataS) break;
-      r.messages.push_back(std::move(*m));
-    }
-    r.rig.calibration = stream.calibration();
-    r.rig.T_track_l = scenario.rig.T_v_b * scenario.rig.T_b_l;
-    return r;
-  }();
+  static const Recording rec = record("sim-test-straight", kDataS);
   return rec;
 }
 
@@ -68,8 +73,7 @@ struct RunResult {
   std::string map_bytes;  // the written PCD map
 };
 
-RunResult run(const OlisConfig& config) {
-  const Recording& rec = recording();
+RunResult run(const OlisConfig& config, const Recording& rec = recording()) {
   Olis olis(config, rec.rig);
   for (const auto& m : rec.messages) olis.process(m);
   olis.finish();
@@ -430,23 +434,42 @@ TEST_CASE("a tilt information fraction below 1 leaves the tilt to the IMU and ke
   CHECK(low.ate.translation_m.rmse < 0.1);  // the run test's bound
 }
 
-TEST_CASE("a vertical information fraction below 1 leaves height, roll and pitch to the IMU and odometer",
+TEST_CASE("while the LiDAR recedes from what it sees, height, roll and pitch follow the IMU and odometer",
           "[pipeline][olis]") {
   OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
-  REQUIRE(config.lidar.vertical_information_fraction == 1.0);  // shipped off
-  const RunResult shipped = run(config);
-  config.lidar.vertical_information_fraction = 1e-6;
-  const RunResult low = run(config);
-  REQUIRE(shipped.ate.association.pairs.size() > 50);
-  REQUIRE(low.ate.association.pairs.size() > 50);
-  INFO("tilt RMSE: shipped " << shipped.tilt_rmse_deg << " deg, fraction 1e-6 " << low.tilt_rmse_deg << " deg; ATE "
-                             << shipped.ate.translation_m.rmse << " / " << low.ate.translation_m.rmse << " m");
-  // Measured 0.0402 against 0.0516 deg (0.78): the tilt follows the gyro and the accelerometer,
-  // not the frame-to-frame scatter of the registration. The bound leaves room for rounding-level
-  // changes elsewhere, which move a run like this by some per cent. The ATE rises on this short
-  // run (0.0275 against 0.0216 m): the option is shipped off, and only the run test's bound holds.
-  CHECK(low.tilt_rmse_deg < 0.9 * shipped.tilt_rmse_deg);
-  CHECK(low.ate.translation_m.rmse < 0.1);
+  REQUIRE(config.lidar.vertical_information_fraction == 1e-6);  // shipped
+  REQUIRE(config.lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kReceding);
+  // sim-test-backward (body x against the motion, 188 m over 28 s): the LiDAR looks back at the
+  // track it has passed.
+  const Recording rec = record("sim-test-backward", 1e9);
+  const RunResult shipped = run(config, rec);
+  config.lidar.vertical_information_fraction = 1.0;  // the LiDAR's vertical information in full
+  const RunResult full = run(config, rec);
+  REQUIRE(shipped.ate.association.pairs.size() > 200);
+  REQUIRE(full.ate.association.pairs.size() > 200);
+  INFO("vertical RMSE: shipped " << shipped.ate.vertical_m.rmse << " m, fraction 1 " << full.ate.vertical_m.rmse
+                                 << " m; tilt " << shipped.tilt_rmse_deg << " / " << full.tilt_rmse_deg << " deg; ATE "
+                                 << shipped.ate.translation_m.rmse << " / " << full.ate.translation_m.rmse
+                                 << " m; frames withheld " << shipped.stats.vertical_withheld_frames);
+  // Backward from 1 m/s on: the frames past the start (~3 s at 1 m/s^2) of the ~280 states,
+  // less the failed and gated registrations.
+  CHECK(shipped.stats.vertical_withheld_frames > 100);
+  CHECK(full.stats.vertical_withheld_frames == 0);
+  // Measured: vertical 0.0251 against 0.0523 m (0.48), tilt 0.035 against 0.039 deg, ATE 0.206
+  // against 0.363 m; 126 frames withheld. The bounds leave room for rounding-level changes elsewhere, which move a
+  // run like this by some per cent.
+  CHECK(shipped.ate.vertical_m.rmse < 0.7 * full.ate.vertical_m.rmse);
+  CHECK(shipped.tilt_rmse_deg < 1.1 * full.tilt_rmse_deg);
+  CHECK(shipped.ate.translation_m.rmse < full.ate.translation_m.rmse);
+  // Forward (sim-test-straight) the LiDAR approaches what it sees: the switch stays off, and the
+  // run is the one with the fraction at 1.
+  const RunResult forward = run(raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml"));
+  config.lidar.vertical_information_fraction = 1.0;
+  const RunResult forward_full = run(config);
+  CHECK(forward.stats.vertical_withheld_frames == 0);
+  REQUIRE(forward.states.size() == forward_full.states.size());
+  for (std::size_t i = 0; i < forward.states.size(); ++i)
+    CHECK(forward.states[i].T_w_b.matrix() == forward_full.states[i].T_w_b.matrix());
 }
 
 TEST_CASE("the grazing fallback tries every failed registration again at the lower incidence",

@@ -151,6 +151,9 @@ struct OlisStats {
   // Registrations that failed at plane_min_incidence_deg and were tried again at
   // lidar.grazing_fallback_incidence_deg (whatever the second try gave).
   std::size_t registration_grazing_fallback = 0;
+  // Accepted registrations whose height and tilt the window took from the IMU and odometer
+  // (lidar.vertical_information_fraction and _when).
+  std::size_t vertical_withheld_frames = 0;
   std::size_t degenerate_frames = 0;   // frames with at least one degenerate direction
   std::size_t rail_found = 0, rail_factors = 0;
   std::size_t rail_edge_points = 0;    // rail-head points kept for matching (rail.rail_points)

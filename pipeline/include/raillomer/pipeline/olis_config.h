@@ -145,6 +145,21 @@ struct OlisLidarConfig {
   // sim-ch-long 0.159 -> 0.412 %), so it ships off (RESULTS, "Experiments of the
   // vertical-information revision"). Not together with tilt_information_fraction < 1.
   double vertical_information_fraction = 1.0;
+  // When the fraction applies: always, or only while the LiDAR recedes from what it sees (its
+  // velocity along its own x axis, the view axis of a Livox-style sensor, below
+  // -receding_min_speed_mps). Why the second: the climb comes with a LiDAR that looks back at the
+  // track it has passed. On sim-hq-long's first 150 s the estimate climbs at 3.7 mrad; run forward,
+  // or backward with the LiDAR turned to face the motion, it does not (0.1 mrad), while in the
+  // tunnels, where walls and roof give the LiDAR an unbiased height and tilt, the fraction costs
+  // the scale (RESULTS, "Experiments of the vertical-information revision").
+  enum class VerticalWhen { kAlways, kReceding };
+  VerticalWhen vertical_information_when = VerticalWhen::kAlways;
+  double receding_min_speed_mps = 1.0;
+  // Whether the fraction applies to a frame whose LiDAR moves at v_l (m/s, in L) along its axes.
+  bool verticalFractionApplies(const Eigen::Vector3d& v_l) const {
+    return vertical_information_fraction < 1.0 &&
+           (vertical_information_when == VerticalWhen::kAlways || v_l.x() < -receding_min_speed_mps);
+  }
   // Grazing fallback, deg; 0 = off, else in (0, registration.correspondence.plane_min_incidence_deg).
   // A registration that fails (too few correspondences) is tried once more with planes admitted
   // down to this incidence; the frame's window factors then use the same setting. Why: in open
