@@ -147,9 +147,9 @@ lidar:
   reacquire_correction_deg: 0.5  # this until one is accepted (for a tight max_correction_deg; RESULTS)
   tilt_information_fraction: 1.0  # 1 = off; f < 1: the frame's edge/plane factors keep f of their tilt
                                  # information, a pose prior gives the rest back along translation + yaw
-  vertical_information_fraction: 1.0e-6  # 1 = off; g < 1: the frame's LiDAR factors keep g of their height and
-                                 # tilt information, a pose prior gives the rest back along x, y and yaw, and the
-                                 # state starts at the predicted height and tilt (olis_config.h, RESULTS)
+  vertical_information_fraction: 0  # 1 = off; g < 1: the frame's LiDAR factors keep g of their height and tilt
+                                 # information (0: none, no factors), a pose prior gives the rest back along x, y
+                                 # and yaw, and the state starts at the predicted height and tilt (olis_config.h)
   vertical_information_when: receding  # always | receding: while the LiDAR moves against its view axis (looks
                                  # back at the passed track: sim-hq-long climbed 3.7 mrad; forward 0.1 mrad)
   receding_min_speed_mps: 1.0    # receding: faster than this along -x of L

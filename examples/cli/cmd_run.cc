@@ -294,7 +294,7 @@ int runRun(int argc, char** argv) {
     std::ostringstream summary;
     summary << "raillomer run: " << config.name << " (" << config_path << ") on " << source << "\n";
     if (st.init) summary << "  " << st.init->summary() << "\n";
-    char buf[1024];  // the longest line (registration counts) is ~330 characters
+    char buf[1024];  // the longest line (registration counts) is ~370 characters
     std::snprintf(buf, sizeof buf,
                   "  data %.1f s in %.1f s wall (%.2fx real time); %zu LiDAR frames, %zu states, %zu keyframes, "
                   "%zu skipped before init\n",

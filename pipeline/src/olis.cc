@@ -839,14 +839,16 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
             // (lidar.vertical_information_fraction).
             const Eigen::Matrix<double, 6, 6> Hr = J.transpose() * J;
             const auto Jh = lidar::marginalRowsW(Hr, T_reg.rotation(), kKeepHorizontal, 1.0 - vert_g);
-            Eigen::MatrixXd Js(J.rows() + (Jh ? Jh->rows() : 0), 6);
-            Js.topRows(J.rows()) = std::sqrt(vert_g) * J;
+            const Eigen::Index kept_rows = vert_g > 0.0 ? J.rows() : 0;  // fraction 0: none of J
+            Eigen::MatrixXd Js(kept_rows + (Jh ? Jh->rows() : 0), 6);
+            Js.topRows(kept_rows) = std::sqrt(vert_g) * J.topRows(kept_rows);
             if (Jh) Js.bottomRows(Jh->rows()) = *Jh;
             J = Js;
           }
-          lidar_factors.push_back(std::make_shared<LinearFactor>(
-              "lidar_registration_prior", std::vector<Key>{X(k)}, std::vector<ManifoldPtr>{manifolds::pose()},
-              std::vector<Eigen::VectorXd>{poseToAmbient(T_reg)}, J, Eigen::VectorXd::Zero(J.rows()), false));
+          if (J.rows() > 0)
+            lidar_factors.push_back(std::make_shared<LinearFactor>(
+                "lidar_registration_prior", std::vector<Key>{X(k)}, std::vector<ManifoldPtr>{manifolds::pose()},
+                std::vector<Eigen::VectorXd>{poseToAmbient(T_reg)}, J, Eigen::VectorXd::Zero(J.rows()), false));
         }
         use_points = false;
       }
@@ -879,8 +881,11 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       }
       const double tilt_f = config.lidar.tilt_information_fraction;
       const double kept = std::min(tilt_f, vert_g);  // the config allows one of the two below 1
+      // With nothing kept (vertical fraction 0) the factors are built at full weight only to give
+      // their information to the prior below, which then replaces them.
+      const double factor_share = kept > 0.0 ? kept : 1.0;
       const bool weighted = config.lidar.consistency_weight.mode != OlisLidarWeightConfig::Mode::kOff;
-      if (!weighted && kept == 1.0) {
+      if (!weighted && factor_share == 1.0) {
         lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, registration.correspondence);
       } else {
         // Variances times the scatter-matched weight, and over the kept share
@@ -888,7 +893,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
         const Eigen::Matrix3d R = T_init.rotation();
         const Eigen::Vector3d w_b = weighted ? lidar_weight_b : Eigen::Vector3d::Ones();
         lidar_factors = lidar::makeLidarFactors(cs, X(k), T_b_l, registration.correspondence,
-                                                R * (w_b / kept).asDiagonal() * R.transpose());
+                                                R * (w_b / factor_share).asDiagonal() * R.transpose());
       }
       if (kept < 1.0 && !lidar_factors.empty()) {
         // The factors now hold `kept` of their information H; a linear prior at the registered
@@ -900,7 +905,8 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
         const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T_init);
         const double* params[1] = {x.data()};
         for (const FactorPtr& fac : lidar_factors) pi.addFactor(*fac, params, 0);
-        const double share = (1.0 - kept) / kept;
+        const double share = kept > 0.0 ? (1.0 - kept) / kept : 1.0;
+        if (kept == 0.0) lidar_factors.clear();
         std::optional<Eigen::MatrixXd> J;
         if (tilt_f < 1.0) {
           if (const auto Jt = lidar::translationYawRows(pi.matrix(), T_init.rotation(), share)) J = Eigen::MatrixXd(*Jt);

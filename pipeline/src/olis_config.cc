@@ -281,7 +281,7 @@ OlisConfig loadOlisConfig(const std::string& path) {
     c.lidar.tilt_information_fraction =
         s.number("tilt_information_fraction", "a number in (0, 1] (1 = off)", 0.0, true, 1.0);
     c.lidar.vertical_information_fraction =
-        s.number("vertical_information_fraction", "a number in (0, 1] (1 = off)", 0.0, true, 1.0);
+        s.number("vertical_information_fraction", "a number in [0, 1] (1 = off, 0 = none kept)", 0.0, false, 1.0);
     if (c.lidar.vertical_information_fraction < 1.0 && c.lidar.tilt_information_fraction < 1.0)
       throw ConfigError(path, yaml::lineOf(s.child("vertical_information_fraction")),
                         "lidar.vertical_information_fraction",

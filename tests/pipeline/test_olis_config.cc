@@ -93,7 +93,7 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
     CHECK(c->lidar.reacquire_after_frames == 0);
     CHECK(c->lidar.rotationGateDeg(1000) == 0.5);
     CHECK(c->lidar.tilt_information_fraction == 1.0);
-    CHECK(c->lidar.vertical_information_fraction == 1e-6);
+    CHECK(c->lidar.vertical_information_fraction == 0.0);
     CHECK(c->lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kReceding);
     CHECK(c->lidar.receding_min_speed_mps == 1.0);
     // Receding: only while the LiDAR moves against its view axis (x of L) faster than 1 m/s.
@@ -162,9 +162,9 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
     errorOfEdit(base, "  tilt_information_fraction: 1.0 ", "  tilt_information_fraction: 1.5 ", "olis_tilt_big",
                 "lidar.tilt_information_fraction");
   }
-  SECTION("a vertical information fraction outside (0, 1], or with the tilt fraction; a bad when or speed") {
-    const std::string key = "  vertical_information_fraction: 1.0e-6 ";
-    errorOfEdit(base, key, "  vertical_information_fraction: 0 ", "olis_vertical_zero",
+  SECTION("a vertical information fraction outside [0, 1], or with the tilt fraction; a bad when or speed") {
+    const std::string key = "  vertical_information_fraction: 0 ";
+    errorOfEdit(base, key, "  vertical_information_fraction: -0.1 ", "olis_vertical_negative",
                 "lidar.vertical_information_fraction");
     errorOfEdit(base, key, "  vertical_information_fraction: 1.5 ", "olis_vertical_big",
                 "lidar.vertical_information_fraction");
@@ -180,7 +180,7 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
   }
   SECTION("the vertical fraction applies always, or while receding, and never at 1") {
     OlisLidarConfig l;
-    l.vertical_information_fraction = 0.5;
+    l.vertical_information_fraction = 0.0;
     l.vertical_information_when = OlisLidarConfig::VerticalWhen::kAlways;
     CHECK(l.verticalFractionApplies(Eigen::Vector3d(5.0, 0.0, 0.0)));
     l.vertical_information_when = OlisLidarConfig::VerticalWhen::kReceding;

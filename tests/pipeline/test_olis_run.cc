@@ -437,7 +437,7 @@ TEST_CASE("a tilt information fraction below 1 leaves the tilt to the IMU and ke
 TEST_CASE("while the LiDAR recedes from what it sees, height, roll and pitch follow the IMU and odometer",
           "[pipeline][olis]") {
   OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
-  REQUIRE(config.lidar.vertical_information_fraction == 1e-6);  // shipped
+  REQUIRE(config.lidar.vertical_information_fraction == 0.0);  // shipped: none kept
   REQUIRE(config.lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kReceding);
   // sim-test-backward (body x against the motion, 188 m over 28 s): the LiDAR looks back at the
   // track it has passed.
@@ -455,7 +455,7 @@ TEST_CASE("while the LiDAR recedes from what it sees, height, roll and pitch fol
   // less the failed and gated registrations.
   CHECK(shipped.stats.vertical_withheld_frames > 100);
   CHECK(full.stats.vertical_withheld_frames == 0);
-  // Measured: vertical 0.0251 against 0.0523 m (0.48), tilt 0.035 against 0.039 deg, ATE 0.206
+  // Measured: vertical 0.0252 against 0.0523 m (0.48), tilt 0.035 against 0.039 deg, ATE 0.206
   // against 0.363 m; 126 frames withheld. The bounds leave room for rounding-level changes elsewhere, which move a
   // run like this by some per cent.
   CHECK(shipped.ate.vertical_m.rmse < 0.7 * full.ate.vertical_m.rmse);

@@ -129,29 +129,29 @@ struct OlisLidarConfig {
   // (RESULTS, OLIS). Points mode only.
   double tilt_information_fraction = 1.0;
   // Share of the window's LiDAR information kept about the vertical directions (the height, and
-  // the rotations about W's horizontal axes), in (0, 1]; 1 = off. With g < 1 the frame's edge/plane
-  // factors carry g of their information and a linear prior on X(k) at the registered pose gives
-  // the other 1 - g back along the horizontal translation and the yaw, marginalised over the
-  // height and the tilt (lidar::marginalRowsW); in frames whose registration enters as a pose prior
-  // (degenerate, or window_factors registration_prior) that prior is split the same way. So the
-  // height, roll and pitch follow the IMU and the odometer (gravity, and the speed along the body's
-  // x axis), and the LiDAR keeps what only it sees: the horizontal position and the heading.
-  // Why: a chain of scan-to-map registrations carries any viewpoint-dependent bias of the ground
-  // into the map (on ballasted track the sleepers shade the ballast between them more the
-  // farther the ground is seen), and on a straight only the accelerometer bias prior holds the
-  // tilt against it: sim-hq-long's estimate climbs against the truth at ~4 mrad. Measured with
-  // g = 1e-6: sim-hq-long 0.191 -> 0.086 % (vertical RMSE 31.9 -> 14.7 m), but the heading and
-  // the scale lose what the LiDAR's tilt gave them elsewhere (sim-ch-tunnel 0.127 -> 0.514 %,
-  // sim-ch-long 0.159 -> 0.412 %), so it ships off (RESULTS, "Experiments of the
-  // vertical-information revision"). Not together with tilt_information_fraction < 1.
+  // the rotations about W's horizontal axes), in [0, 1]; 1 = off (the paper's window). In a frame
+  // where it applies (vertical_information_when) the frame's edge/plane factors carry g of their
+  // information and a linear prior on X(k) gives the other 1 - g back along the horizontal
+  // translation and the yaw, marginalised over the height and the tilt (lidar::marginalRowsW); at
+  // g = 0 the prior alone stands for the factors. A registration that enters as a pose prior
+  // (degenerate, or window_factors registration_prior) is split the same way, anchored at the
+  // registered pose. Any g > 0 is a pull that comes back frame after frame on a direction nothing
+  // else holds: 1e-6 still left sim-hq-long a vertical RMSE of 19.0 m. The new state starts at the
+  // IMU/odometer prediction's height and tilt, not the registration's: the window's few damped LM
+  // steps hardly move a direction this weakly constrained, so it would keep the start. So the
+  // height, roll and pitch follow the IMU and the odometer (gravity, and the speed along the
+  // body's x axis), and the LiDAR keeps what only it sees: the horizontal position and the heading.
+  // Shipped 0 while receding. Not together with tilt_information_fraction < 1.
   double vertical_information_fraction = 1.0;
   // When the fraction applies: always, or only while the LiDAR recedes from what it sees (its
   // velocity along its own x axis, the view axis of a Livox-style sensor, below
-  // -receding_min_speed_mps). Why the second: the climb comes with a LiDAR that looks back at the
-  // track it has passed. On sim-hq-long's first 150 s the estimate climbs at 3.7 mrad; run forward,
-  // or backward with the LiDAR turned to face the motion, it does not (0.1 mrad), while in the
-  // tunnels, where walls and roof give the LiDAR an unbiased height and tilt, the fraction costs
-  // the scale (RESULTS, "Experiments of the vertical-information revision").
+  // -receding_min_speed_mps). Why: a LiDAR that looks back at the track it has passed makes the
+  // estimate climb through the chain of scan-to-map registrations, and on a straight only the
+  // accelerometer bias prior holds the tilt against it (sim-hq-long, first 150 s: 3.7 mrad, the x
+  // accelerometer bias 2.4 mg off). Run forward, or backward with the LiDAR turned to face the
+  // motion, the same twin climbs at 0.1 mrad; and applied always the fraction costs the tunnels
+  // their scale (sim-ch-tunnel 0.127 -> 0.466 %), where walls and roof give the LiDAR an unbiased
+  // height and tilt (RESULTS, "Experiments of the vertical-information revision").
   enum class VerticalWhen { kAlways, kReceding };
   VerticalWhen vertical_information_when = VerticalWhen::kAlways;
   double receding_min_speed_mps = 1.0;
