@@ -152,7 +152,7 @@ lidar:
                                  # and yaw, and the state starts at the predicted height and tilt (olis_config.h)
   vertical_information_when: receding  # always | receding: while the LiDAR moves against its view axis (looks
                                  # back at the passed track: sim-hq-long climbed 3.7 mrad; forward 0.1 mrad)
-  receding_min_speed_mps: 1.0    # receding: faster than this along -x of L
+  receding_min_speed_mps: 0.2    # receding: faster than this along -x of L (1.0 left the start's slow frames to the LiDAR)
   grazing_fallback_incidence_deg: 4  # a failed registration is tried once more with planes down to 4 deg (0 = off):
                                  # open country's ground 13-26 m ahead (RESULTS: sim-hq-long 0.326 -> 0.191 %)
   max_edge_factors: 40           # LiDAR factors per frame kept in the window (evenly subsampled)

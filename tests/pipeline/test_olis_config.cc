@@ -95,10 +95,10 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
     CHECK(c->lidar.tilt_information_fraction == 1.0);
     CHECK(c->lidar.vertical_information_fraction == 0.0);
     CHECK(c->lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kReceding);
-    CHECK(c->lidar.receding_min_speed_mps == 1.0);
-    // Receding: only while the LiDAR moves against its view axis (x of L) faster than 1 m/s.
-    CHECK(c->lidar.verticalFractionApplies(Eigen::Vector3d(-1.5, 0.3, 0.0)));
-    CHECK_FALSE(c->lidar.verticalFractionApplies(Eigen::Vector3d(-0.5, 0.0, 0.0)));
+    CHECK(c->lidar.receding_min_speed_mps == 0.2);
+    // Receding: only while the LiDAR moves against its view axis (x of L) faster than 0.2 m/s.
+    CHECK(c->lidar.verticalFractionApplies(Eigen::Vector3d(-0.3, 0.1, 0.0)));
+    CHECK_FALSE(c->lidar.verticalFractionApplies(Eigen::Vector3d(-0.1, 0.0, 0.0)));
     CHECK_FALSE(c->lidar.verticalFractionApplies(Eigen::Vector3d(20.0, 0.0, 0.0)));
     CHECK(c->lidar.grazing_fallback_incidence_deg == 4.0);
   }
@@ -175,7 +175,7 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
     CHECK(e.found() == "0.500000");
     errorOfEdit(base, "  vertical_information_when: receding ", "  vertical_information_when: sometimes ",
                 "olis_vertical_when", "lidar.vertical_information_when");
-    errorOfEdit(base, "  receding_min_speed_mps: 1.0 ", "  receding_min_speed_mps: 0 ", "olis_receding_speed",
+    errorOfEdit(base, "  receding_min_speed_mps: 0.2 ", "  receding_min_speed_mps: 0 ", "olis_receding_speed",
                 "lidar.receding_min_speed_mps");
   }
   SECTION("the vertical fraction applies always, or while receding, and never at 1") {

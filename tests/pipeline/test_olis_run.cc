@@ -451,7 +451,7 @@ TEST_CASE("while the LiDAR recedes from what it sees, height, roll and pitch fol
                                  << " m; tilt " << shipped.tilt_rmse_deg << " / " << full.tilt_rmse_deg << " deg; ATE "
                                  << shipped.ate.translation_m.rmse << " / " << full.ate.translation_m.rmse
                                  << " m; frames withheld " << shipped.stats.vertical_withheld_frames);
-  // Backward from 1 m/s on: the frames past the start (~3 s at 1 m/s^2) of the ~280 states,
+  // Backward from 0.2 m/s on: the frames past the start of the ~280 states,
   // less the failed and gated registrations.
   CHECK(shipped.stats.vertical_withheld_frames > 100);
   CHECK(full.stats.vertical_withheld_frames == 0);

@@ -141,7 +141,7 @@ struct OlisLidarConfig {
   // steps hardly move a direction this weakly constrained, so it would keep the start. So the
   // height, roll and pitch follow the IMU and the odometer (gravity, and the speed along the
   // body's x axis), and the LiDAR keeps what only it sees: the horizontal position and the heading.
-  // Shipped 0 while receding. Not together with tilt_information_fraction < 1.
+  // Shipped 0 while receding (faster than 0.2 m/s). Not together with tilt_information_fraction < 1.
   double vertical_information_fraction = 1.0;
   // When the fraction applies: always, or only while the LiDAR recedes from what it sees (its
   // velocity along its own x axis, the view axis of a Livox-style sensor, below
