@@ -56,6 +56,8 @@ constexpr double kDegToRad = M_PI / 180.0;
 // Coordinates of the W tangent [dp, R dtheta] that lidar.vertical_information_fraction gives back
 // in full: the horizontal translation and the yaw (not the height, roll and pitch).
 constexpr std::array<bool, 6> kKeepHorizontal{true, true, false, false, false, true};
+// ... and that lidar.tilt_information_fraction gives back: the translation and the yaw.
+constexpr std::array<bool, 6> kKeepTranslationYaw{true, true, true, false, false, true};
 
 double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -790,10 +792,15 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       updateConsistencyWeight(delta.head<3>(), P_w, T_pred.rotation());
       scan.degenerate_directions = dr.num_degenerate;
       delta = dr.projectUpdate(delta);
+      // The prediction moved by an update [dp in W, dtheta in B].
+      auto updated = [&T_pred](const Eigen::Matrix<double, 6, 1>& d) {
+        Eigen::Isometry3d T = T_pred;
+        T.translation() += d.head<3>();
+        T.linear() = T_pred.rotation() * so3::exp<double>(Eigen::Vector3d(d.tail<3>()));
+        return T;
+      };
       // The registered pose (the projected update): the anchor of the registration's pose prior.
-      Eigen::Isometry3d T_reg = T_pred;
-      T_reg.translation() += delta.head<3>();
-      T_reg.linear() = T_pred.rotation() * so3::exp<double>(Eigen::Vector3d(delta.tail<3>()));
+      const Eigen::Isometry3d T_reg = updated(delta);
       if (vertical_withheld) {
         ++stats.vertical_withheld_frames;
         // The LiDAR's height and tilt are not the window's (lidar.vertical_information_fraction):
@@ -805,8 +812,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
         delta.tail<3>() = T_pred.rotation().transpose() * Eigen::Vector3d(0.0, 0.0, rot_w.z());
       }
       if (degenerate) ++stats.degenerate_frames;
-      T_init.translation() = T_pred.translation() + delta.head<3>();
-      T_init.linear() = T_pred.rotation() * so3::exp<double>(Eigen::Vector3d(delta.tail<3>()));
+      T_init = updated(delta);
       if (degenerate || !use_points) {
         // The registration as a pose prior on X(k), only along its well-constrained directions:
         // H_s = D^-1 H D^-1 in the tangent x_s = D x = [dp, l dtheta]; rows sqrt(lambda) u^T of
@@ -907,12 +913,8 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
         for (const FactorPtr& fac : lidar_factors) pi.addFactor(*fac, params, 0);
         const double share = kept > 0.0 ? (1.0 - kept) / kept : 1.0;
         if (kept == 0.0) lidar_factors.clear();
-        std::optional<Eigen::MatrixXd> J;
-        if (tilt_f < 1.0) {
-          if (const auto Jt = lidar::translationYawRows(pi.matrix(), T_init.rotation(), share)) J = Eigen::MatrixXd(*Jt);
-        } else {
-          J = lidar::marginalRowsW(pi.matrix(), T_init.rotation(), kKeepHorizontal, share);
-        }
+        const auto J = lidar::marginalRowsW(pi.matrix(), T_init.rotation(),
+                                            tilt_f < 1.0 ? kKeepTranslationYaw : kKeepHorizontal, share);
         if (J)
           lidar_factors.push_back(std::make_shared<LinearFactor>(
               tilt_f < 1.0 ? "lidar_translation_yaw" : "lidar_horizontal", std::vector<Key>{X(k)},
