@@ -1,24 +1,28 @@
 // LiDAR front end cost per 0.1 s frame of 24,000 Livox-like slots (frontends/lidar):
 //  - BM_Preprocess: range / non-finite / intensity filtering.
-//  - BM_Deskew: motion model from 400 Hz IMU + odometer samples, then the per-point 6-DoF pose.
+//  - BM_Deskew/T: motion model from 400 Hz IMU + odometer samples, then the per-point 6-DoF pose
+//    (T = 1: on the caller; 2: on a ThreadPool of 2, in pieces).
 //  - BM_FeaturesSequence / BM_FeaturesSpatial: edge and plane extraction (incl. voxel grid).
 //  - BM_VoxelDownsample: the hash grid alone on all points of the frame.
-//  - BM_FeaturesSequenceWorkspace / _2Threads: the same with the caller's FeatureWorkspace
-//    (the pipeline's way: no per-frame allocation), on 1 and 2 threads.
+//  - BM_FeaturesSequenceWorkspace/T: the same with the caller's FeatureWorkspace (the pipeline's
+//    way: no per-frame allocation), T = 1: on the caller; 2: its passes on a ThreadPool of 2.
 //  - BM_Degeneracy: 6x6 information of ~2000 plane rows and its eigen-analysis.
 //  - BM_ScanToMap_DenseLm / _Ceres: scan-to-map registration of the box room's features
 //    against a 3-keyframe map from a guess 5 cm / 0.3 deg off, with the two pose solvers (the
 //    same result; RegistrationConfig::solver).
-//  - BM_Correspondences_Fresh / _Cached: one findCorrespondences pass after a 2 mm move, without
-//    and with the neighbour cache of the previous pass (the same correspondences).
+//  - BM_Correspondences_Fresh/T / _Cached/T: one findCorrespondences pass after a 2 mm move,
+//    without and with the neighbour cache of the previous pass (the same correspondences); T as
+//    for BM_Deskew.
 // Scene: the synthetic box room of tests/frontends/lidar/synthetic_scans.h (every slot returns),
 // 2 cm range noise, the sensor moving at 30 m/s. Run from a Release build:
 //   bench_lidar_frontend --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
+#include <memory>
 #include <vector>
 
 #include "../tests/frontends/lidar/synthetic_scans.h"
+#include "raillomer/graph/thread_pool.h"
 #include "raillomer/lidar/degeneracy.h"
 #include "raillomer/lidar/deskew.h"
 #include "raillomer/lidar/features.h"
@@ -30,6 +34,7 @@ namespace {
 
 namespace lt = raillomer::lidar::test;
 using namespace raillomer::lidar;
+using raillomer::ThreadPool;
 
 Eigen::Isometry3d poseAt(double t) {
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -66,15 +71,22 @@ void BM_Preprocess(benchmark::State& state) {
 }
 BENCHMARK(BM_Preprocess)->Unit(benchmark::kMillisecond);
 
+// Threads: state.range(0) (1 = no pool, the caller alone; 2 = a ThreadPool of 2, the caller
+// and one worker). Wall time: the pool's worker is not the benchmark's thread.
+std::unique_ptr<ThreadPool> poolOf(const benchmark::State& state) {
+  return state.range(0) > 1 ? std::make_unique<ThreadPool>(int(state.range(0))) : nullptr;
+}
+
 void BM_Deskew(benchmark::State& state) {
   const PreprocessedFrame pre = preprocess(frame(), PreprocessConfig{});
   const std::vector<BodyMotionSample> body = bodySamples();
+  const std::unique_ptr<ThreadPool> pool = poolOf(state);
   for (auto _ : state) {
     const MotionModel model(body, pre.t, pre.t + pre.duration_s, Eigen::Isometry3d::Identity(), MotionModelConfig{});
-    benchmark::DoNotOptimize(deskew(pre, model));
+    benchmark::DoNotOptimize(deskew(pre, model, pool.get()));
   }
 }
-BENCHMARK(BM_Deskew)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Deskew)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void features(benchmark::State& state, FeatureMethod method) {
   const std::vector<BodyMotionSample> body = bodySamples();
@@ -98,23 +110,20 @@ PreprocessedFrame deskewedFrame() {
   return deskew(pre0, model);
 }
 
-void featuresWorkspace(benchmark::State& state, int threads) {
+void BM_FeaturesSequenceWorkspace(benchmark::State& state) {
   const PreprocessedFrame pre = deskewedFrame();
-  FeatureConfig c = lt::featureConfig();
-  c.threads = threads;
+  const FeatureConfig c = lt::featureConfig();
+  const std::unique_ptr<ThreadPool> pool = poolOf(state);
   FeatureWorkspace ws;
   FeatureSet f;
   for (auto _ : state) {
-    f = extractFeatures(pre, c, &ws);
+    f = extractFeatures(pre, c, &ws, pool.get());
     benchmark::DoNotOptimize(f);
   }
   state.counters["edges"] = double(f.edges_l.size());
   state.counters["planes"] = double(f.planes_l.size());
 }
-void BM_FeaturesSequenceWorkspace(benchmark::State& state) { featuresWorkspace(state, 1); }
-void BM_FeaturesSequenceWorkspace2Threads(benchmark::State& state) { featuresWorkspace(state, 2); }
-BENCHMARK(BM_FeaturesSequenceWorkspace)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_FeaturesSequenceWorkspace2Threads)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_FeaturesSequenceWorkspace)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_FeaturesSequence(benchmark::State& state) { features(state, FeatureMethod::kSequence); }
 void BM_FeaturesSpatial(benchmark::State& state) { features(state, FeatureMethod::kSpatial); }
@@ -217,6 +226,7 @@ void correspondences(benchmark::State& state, bool cached) {
   moved.translation() += Eigen::Vector3d(0.002, 0.0, 0.0);
   CorrespondenceSearch search;
   Correspondences c;
+  const std::unique_ptr<ThreadPool> pool = poolOf(state);
   for (auto _ : state) {
     state.PauseTiming();
     search = CorrespondenceSearch();
@@ -224,7 +234,7 @@ void correspondences(benchmark::State& state, bool cached) {
                                                  Eigen::Isometry3d::Identity(), cfg, &search));
     state.ResumeTiming();
     c = findCorrespondences(rc.map, rc.edges_l, rc.planes_l, moved, Eigen::Isometry3d::Identity(), cfg,
-                            cached ? &search : nullptr);
+                            cached ? &search : nullptr, pool.get());
     benchmark::DoNotOptimize(c);
   }
   state.counters["queries"] = double(rc.edges_l.size() + rc.planes_l.size());
@@ -232,8 +242,8 @@ void correspondences(benchmark::State& state, bool cached) {
 }
 void BM_Correspondences_Fresh(benchmark::State& state) { correspondences(state, false); }
 void BM_Correspondences_Cached(benchmark::State& state) { correspondences(state, true); }
-BENCHMARK(BM_Correspondences_Fresh)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_Correspondences_Cached)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Correspondences_Fresh)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_Correspondences_Cached)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 }  // namespace
 

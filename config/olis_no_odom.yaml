@@ -74,6 +74,9 @@ map:
   write_in_background: true      # voxelise and spool the map on a worker thread (the same map)
 
 lidar:
+  threads: 2                     # the front end's pool (this machine has 2 cores): deskew, feature passes,
+                                 # correspondence search in pieces, the rail extraction beside the features;
+                                 # the same output with 1 (docs/olis.md)
   preprocess:
     min_range_m: 1.0             # paper IV-B: near returns have large axial range error
     max_range_m: 200.0           # beyond, few returns and large footprint
@@ -105,7 +108,6 @@ lidar:
     max_edges_per_region: 40
     max_planes_per_region: 200
     edge_leaf_m: 0.3
-    threads: 1                   # per-point passes; 2 was slower on the shared 2-core machine
     plane_leaf_m: 0.6            # coarse: caps matching cost at 24k points per frame
   registration:
     correspondence:

@@ -32,6 +32,7 @@
 #include "raillomer/graph/robust_kernel.h"
 #include "raillomer/graph/sliding_window.h"
 #include "raillomer/graph/so3.h"
+#include "raillomer/graph/thread_pool.h"
 #include "raillomer/graph/values.h"
 #include "raillomer/lidar/correspondence.h"
 #include "raillomer/lidar/degeneracy.h"
@@ -169,6 +170,7 @@ struct Olis::Impl {
   factors::ImuOdomParams params_slip;  // params with the forward speed all but dropped
   std::optional<WheelSlipDetector> slip_detector;
   lidar::FeatureWorkspace feature_workspace;  // scratch of extractFeatures, reused every frame
+  ThreadPool pool;                            // lidar.threads: the front end's passes and the rail job
   Eigen::Isometry3d T_b_l, T_b_o;
   bool odo;
   std::optional<rail::RailExtractor> rail_extractor;
@@ -202,7 +204,12 @@ struct Olis::Impl {
 };
 
 Olis::Impl::Impl(const OlisConfig& c, const OlisRig& r)
-    : config(c), rig(r), odo(c.use_odometer), local_map(c.map.local_map), rail_map(c.map.local_map) {
+    : config(c),
+      rig(r),
+      pool(c.lidar.threads),
+      odo(c.use_odometer),
+      local_map(c.map.local_map),
+      rail_map(c.map.local_map) {
   const io::Calibration& cal = rig.calibration;
   T_b_l = cal.T_b_l;
   T_b_o = cal.T_b_o;
@@ -431,15 +438,15 @@ Olis::Impl::LidarResult Olis::Impl::frontEnd(const io::LidarFrame& f, const Eige
   }
   const lidar::MotionModel model(body, f.t, t1, T_b_l, config.lidar.deskew);
   const lidar::PreprocessedFrame pre = lidar::preprocess(f, config.lidar.preprocess);
-  out.deskewed = lidar::deskew(pre, model);
+  out.deskewed = lidar::deskew(pre, model, &pool);
   stats.input_points += pre.stats.input;
   stats.preprocessed_points += pre.stats.kept;
   timing->preprocessing_ms += msSince(t0);
 
   // The rail extraction reads the same deskewed points as the feature extraction and shares
-  // nothing else with it (RailExtractor::extract is const): with extract_in_parallel it runs on
-  // a second thread meanwhile. std::async's future joins it even if the features throw; it is
-  // declared last so that what the task refers to (out, rail_ms) outlives that join.
+  // nothing else with it (RailExtractor::extract is const): with extract_in_parallel it runs as
+  // a job on the pool meanwhile. The job must end before what it refers to (out, rail_ms): a
+  // guard waits for it whichever way this function leaves.
   double rail_ms = 0.0;
   auto extractRail = [&] {
     const auto t_rail = Clock::now();
@@ -447,11 +454,19 @@ Olis::Impl::LidarResult Olis::Impl::frontEnd(const io::LidarFrame& f, const Eige
     rail_ms = msSince(t_rail);
     return d;
   };
-  std::future<rail::RailDetection> rail_job;
-  if (rail_extractor && config.rail.extract_in_parallel) rail_job = std::async(std::launch::async, extractRail);
+  rail::RailDetection rail_result;
+  std::future<void> rail_job;
+  struct JoinGuard {
+    std::future<void>* job;
+    ~JoinGuard() {
+      if (job->valid()) job->wait();
+    }
+  } join_rail{&rail_job};
+  if (rail_extractor && config.rail.extract_in_parallel && pool.threads() > 1)
+    rail_job = pool.submit([&] { rail_result = extractRail(); });
 
   t0 = Clock::now();
-  const lidar::FeatureSet fs = lidar::extractFeatures(out.deskewed, config.lidar.features, &feature_workspace);
+  const lidar::FeatureSet fs = lidar::extractFeatures(out.deskewed, config.lidar.features, &feature_workspace, &pool);
   out.edges_l.reserve(fs.edges_l.size());
   out.planes_l.reserve(fs.planes_l.size());
   for (const auto& p : fs.edges_l) out.edges_l.push_back(p.cast<double>());
@@ -461,7 +476,12 @@ Olis::Impl::LidarResult Olis::Impl::frontEnd(const io::LidarFrame& f, const Eige
   timing->features_ms += msSince(t0);
 
   if (rail_extractor) {
-    out.rail = rail_job.valid() ? rail_job.get() : extractRail();
+    if (rail_job.valid()) {
+      rail_job.get();  // rethrows what the extraction threw
+      out.rail = std::move(rail_result);
+    } else {
+      out.rail = extractRail();
+    }
     out.has_rail = out.rail.found();
     if (out.has_rail) ++stats.rail_found;
     timing->rail_ms += rail_ms;
@@ -742,12 +762,12 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
     rails.vertical_only = config.rail.rail_points == OlisRailConfig::RailPoints::kVertical;  // W: up = +z
     // This frame's registration settings: the configuration's, or with the grazing fallback.
     lidar::RegistrationConfig registration = config.lidar.registration;
-    lidar::RegistrationResult reg = lidar::registerScanToMap(local_map, lr.edges_l, lr.planes_l, T_pred, T_b_l,
-                                                             registration, &search, use_rails ? &rails : nullptr);
+    lidar::RegistrationResult reg = lidar::registerScanToMap(
+        local_map, lr.edges_l, lr.planes_l, T_pred, T_b_l, registration, &search, use_rails ? &rails : nullptr, &pool);
     if (!reg.ok && config.lidar.grazing_fallback_incidence_deg > 0.0) {
       registration.correspondence.plane_min_incidence_deg = config.lidar.grazing_fallback_incidence_deg;
       reg = lidar::registerScanToMap(local_map, lr.edges_l, lr.planes_l, T_pred, T_b_l, registration, &search,
-                                     use_rails ? &rails : nullptr);
+                                     use_rails ? &rails : nullptr, &pool);
       ++stats.registration_grazing_fallback;
       scan.grazing_fallback = true;
     }
@@ -864,7 +884,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
     }
     if (use_points) {
       lidar::Correspondences cs = lidar::findCorrespondences(local_map, lr.edges_l, lr.planes_l, T_init, T_b_l,
-                                                             registration.correspondence, &search);
+                                                             registration.correspondence, &search, &pool);
       auto thin = [](auto& v, int cap) {
         if (static_cast<int>(v.size()) <= cap) return;
         std::remove_reference_t<decltype(v)> out;
@@ -878,7 +898,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       if (use_rails) {
         // The rail heads' matches come on top of the (thinned) general ones, under the edge cap.
         lidar::Correspondences cr =
-            lidar::lineCorrespondences(rails, T_init, T_b_l, registration.correspondence);
+            lidar::lineCorrespondences(rails, T_init, T_b_l, registration.correspondence, nullptr, &pool);
         thin(cr.edges, config.lidar.max_edge_factors);
         thin(cr.planes, config.lidar.max_edge_factors);
         stats.rail_edge_factors += cr.edges.size() + cr.planes.size();

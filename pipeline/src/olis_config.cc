@@ -46,7 +46,6 @@ void readFeatures(YamlSection s, lidar::FeatureConfig* c) {
   c->plane_max_residual_m = s.positive("plane_max_residual_m", "m");
   c->spatial_neighbours = s.integer("spatial_neighbours", "an integer >= 5", 5);
   c->spatial_max_radius_m = s.positive("spatial_max_radius_m", "m");
-  c->threads = s.integer("threads", "an integer in [1, 16]", 1);
   c->region_azimuth_bins = s.integer("region_azimuth_bins", "an integer >= 1", 1);
   c->region_elevation_bins = s.integer("region_elevation_bins", "an integer >= 1", 1);
   c->max_edges_per_region = s.integer("max_edges_per_region", "an integer >= 0", 0);
@@ -261,6 +260,7 @@ OlisConfig loadOlisConfig(const std::string& path) {
   }
   {
     YamlSection s = root.section("lidar");
+    c.lidar.threads = s.integer("threads", "an integer in [1, 16]", 1, 16);
     readPreprocess(s.section("preprocess"), &c.lidar.preprocess);
     readDeskew(s.section("deskew"), &c.lidar.deskew);
     readFeatures(s.section("features"), &c.lidar.features);

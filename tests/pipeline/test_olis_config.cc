@@ -101,6 +101,7 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
     CHECK_FALSE(c->lidar.verticalFractionApplies(Eigen::Vector3d(-0.1, 0.0, 0.0)));
     CHECK_FALSE(c->lidar.verticalFractionApplies(Eigen::Vector3d(20.0, 0.0, 0.0)));
     CHECK(c->lidar.grazing_fallback_incidence_deg == 4.0);
+    CHECK(c->lidar.threads == 2);  // this machine's 2 cores
   }
   CHECK(full.rail.track_mountings.count("sim-hq-longitudinal") == 1);
   CHECK(full.rail.track_mountings.count("sim-ch-lateral") == 1);
@@ -196,6 +197,15 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
     CHECK(e.found() == "8.000000");
     errorOfEdit(base, "  grazing_fallback_incidence_deg: 4 ", "  grazing_fallback_incidence_deg: -1 ",
                 "olis_fallback_negative", "lidar.grazing_fallback_incidence_deg");
+  }
+  SECTION("LiDAR front-end threads outside [1, 16], or under their old key") {
+    const std::string key = "  threads: 2 ";
+    errorOfEdit(base, key, "  threads: 0 ", "olis_threads_zero", "lidar.threads");
+    const ConfigError e = errorOfEdit(base, key, "  threads: 17 ", "olis_threads_many", "lidar.threads");
+    CHECK(e.found() == "'17'");
+    // The feature passes' own key went with their per-call threads: an obsolete key is refused.
+    errorOfEdit(base, "    plane_leaf_m: 0.6", "    threads: 1\n    plane_leaf_m: 0.6", "olis_features_threads",
+                "lidar.features.threads");
   }
   SECTION("LiDAR weight mode outside its choices") {
     errorOfEdit(base, "    mode: scalar", "    mode: adaptive", "olis_weight_mode", "lidar.consistency_weight.mode");

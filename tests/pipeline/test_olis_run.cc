@@ -111,12 +111,21 @@ RunResult run(const std::string& config_file) {
 TEST_CASE("OLIS gives the same result and map with its work on one thread or spread over two",
           "[pipeline][olis]") {
   OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
-  REQUIRE(config.rail.extract_in_parallel);  // the shipped settings: rails beside the features,
+  REQUIRE(config.lidar.threads == 2);         // the shipped settings: the front end's passes in pieces
+  REQUIRE(config.rail.extract_in_parallel);  // on a pool of 2, the rails beside the features,
   REQUIRE(config.map.write_in_background);   // the output map voxelised on a worker thread
   const RunResult parallel = run(config);
+  config.lidar.threads = 1;
+  const RunResult one_pool_thread = run(config);  // the map writer still on its own thread
   config.rail.extract_in_parallel = false;
   config.map.write_in_background = false;
   const RunResult sequential = run(config);
+  REQUIRE(one_pool_thread.states.size() == parallel.states.size());
+  CHECK(one_pool_thread.map_bytes == parallel.map_bytes);
+  CHECK(one_pool_thread.stats.edge_features == parallel.stats.edge_features);
+  CHECK(one_pool_thread.stats.plane_features == parallel.stats.plane_features);
+  for (std::size_t i = 0; i < parallel.states.size(); ++i)
+    REQUIRE(one_pool_thread.states[i].T_w_b.matrix() == parallel.states[i].T_w_b.matrix());
   CHECK(parallel.map_points > 1000);
   CHECK(parallel.map_points == sequential.map_points);
   CHECK(parallel.map_bytes == sequential.map_bytes);  // byte for byte

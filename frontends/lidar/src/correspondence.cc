@@ -14,6 +14,7 @@
 #include "raillomer/graph/factor.h"
 #include "raillomer/graph/noise_model.h"
 #include "raillomer/graph/robust_kernel.h"
+#include "raillomer/graph/thread_pool.h"
 
 namespace raillomer::lidar {
 
@@ -218,8 +219,15 @@ void CorrespondenceSearch::bind(const LocalMap& map, std::size_t num_edges, std:
   }
 }
 
+void CorrespondenceSearch::addStats(const Stats& tally) {
+  stats_.searches += tally.searches;
+  stats_.reused += tally.reused;
+  stats_.scatters_reused += tally.scatters_reused;
+}
+
 const CorrespondenceSearch::Scatter& CorrespondenceSearch::scatter(FeatureKind kind, std::size_t index,
-                                                                   const MapNeighbor* nb, int count) {
+                                                                   const MapNeighbor* nb, int count, Stats* tally) {
+  Stats& counts = tally ? *tally : stats_;
   const int kind_index = kind == FeatureKind::Edge ? 0 : 1;
   if (index >= scatters_[kind_index].size() || count > k_)
     throw std::invalid_argument("CorrespondenceSearch::scatter: query " + std::to_string(index) + " with " +
@@ -229,7 +237,7 @@ const CorrespondenceSearch::Scatter& CorrespondenceSearch::scatter(FeatureKind k
   bool same = kept_count == count;
   for (int i = 0; same && i < count; ++i) same = kept[i] == nb[i].p_w;
   if (same) {
-    ++stats_.scatters_reused;
+    ++counts.scatters_reused;
   } else {
     for (int i = 0; i < count; ++i) kept[i] = nb[i].p_w;
     kept_count = count;
@@ -239,7 +247,8 @@ const CorrespondenceSearch::Scatter& CorrespondenceSearch::scatter(FeatureKind k
 }
 
 int CorrespondenceSearch::kNearest(const LocalMap& map, FeatureKind kind, std::size_t index,
-                                   const Eigen::Vector3d& q_w, int k, MapNeighbor* out) {
+                                   const Eigen::Vector3d& q_w, int k, MapNeighbor* out, Stats* tally) {
+  Stats& counts = tally ? *tally : stats_;
   const int kind_index = kind == FeatureKind::Edge ? 0 : 1;
   Entry& e = entries_[kind_index][index];
   MapNeighbor* candidates = candidates_[kind_index].data() + index * std::size_t(m_);
@@ -270,11 +279,11 @@ int CorrespondenceSearch::kNearest(const LocalMap& map, FeatureKind kind, std::s
     constexpr double kMarginM = 1e-9;
     if (!tie && std::sqrt(sorted[k - 1].sq_dist_m2) + delta + kMarginM < e.far_m) {
       for (int i = 0; i < k; ++i) out[i] = sorted[i];
-      ++stats_.reused;
+      ++counts.reused;
       return k;
     }
   }
-  ++stats_.searches;
+  ++counts.searches;
   const int m = m_;
   const int n = map.kNearest(kind, q_w, m, candidates);
   for (int i = 0; i < std::min(n, k); ++i) out[i] = candidates[i];
@@ -289,56 +298,84 @@ int CorrespondenceSearch::kNearest(const LocalMap& map, FeatureKind kind, std::s
 Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen::Vector3d>& edges_l,
                                     const std::vector<Eigen::Vector3d>& planes_l, const Eigen::Isometry3d& T_w_b,
                                     const Eigen::Isometry3d& T_b_l, const CorrespondenceConfig& config,
-                                    CorrespondenceSearch* search) {
+                                    CorrespondenceSearch* search, ThreadPool* pool) {
   validate(config);
   const Eigen::Isometry3d T_w_l = T_w_b * T_b_l;
   const int k = config.num_neighbors;
   if (search) search->bind(map, edges_l.size(), planes_l.size(), k);
-  auto nearest = [&](FeatureKind kind, std::size_t index, const Eigen::Vector3d& q_w, MapNeighbor* out) {
-    return search ? search->kNearest(map, kind, index, q_w, k, out) : map.kNearest(kind, q_w, k, out);
-  };
-  MapNeighbor nb[LocalMap::kMaxNeighbors];
-  Correspondences out;
-  out.edges.reserve(edges_l.size());
-  out.planes.reserve(planes_l.size());
-  for (std::size_t qi = 0; qi < edges_l.size(); ++qi) {
-    const Eigen::Vector3d& p_l = edges_l[qi];
-    ++out.stats.edge_queries;
-    const int n = nearest(FeatureKind::Edge, qi, T_w_l * p_l, nb);
-    LineFit fit;
-    fit.status = neighbourStatus(nb, n, 2, config);
-    if (fit.status == FitStatus::Ok)
-      fit = lineFromScatter(nb, n, search ? search->scatter(FeatureKind::Edge, qi, nb, n) : scatterOf(nb, n), config);
-    if (fit.status != FitStatus::Ok) {
-      ++out.stats.edge_rejected[statusIndex(fit.status)];
-      continue;
-    }
-    const double half = 0.5 * config.edge_point_spacing_m;
-    out.edges.push_back({p_l, fit.centroid_w - half * fit.direction_w, fit.centroid_w + half * fit.direction_w});
-    ++out.stats.edge_accepted;
-  }
   const double min_sin_incidence = std::sin(config.plane_min_incidence_deg * 3.14159265358979323846 / 180.0);
-  for (std::size_t qi = 0; qi < planes_l.size(); ++qi) {
-    const Eigen::Vector3d& p_l = planes_l[qi];
-    ++out.stats.plane_queries;
-    const int n = nearest(FeatureKind::Plane, qi, T_w_l * p_l, nb);
-    PlaneFit fit;
-    fit.status = neighbourStatus(nb, n, 3, config);
-    if (fit.status == FitStatus::Ok)
-      fit = planeFromScatter(nb, n, search ? search->scatter(FeatureKind::Plane, qi, nb, n) : scatterOf(nb, n), config);
-    if (fit.status != FitStatus::Ok) {
-      ++out.stats.plane_rejected[statusIndex(fit.status)];
-      continue;
-    }
-    if (min_sin_incidence > 0.0) {
-      const double r = p_l.norm();
-      if (r > 0.0 && std::abs(fit.normal_w.dot(T_w_l.linear() * p_l)) < min_sin_incidence * r) {
-        ++out.stats.plane_grazing;
-        continue;
+  const std::size_t n_edges = edges_l.size(), n_queries = n_edges + planes_l.size();
+  // Per query (edges, then planes) the outcome of its fit; the correspondence itself in its slot
+  // of edge_c / plane_c. Each query is matched on its own, so pieces of them run on the pool's
+  // threads; the gather below keeps query order.
+  enum Outcome : std::uint8_t { kAccepted = kNumFitStatus, kGrazing };
+  std::vector<std::uint8_t> outcome(n_queries);
+  std::vector<EdgeCorrespondence> edge_c(n_edges);
+  std::vector<PlaneCorrespondence> plane_c(planes_l.size());
+  // Pieces of >= 128 queries: a query costs ~0.1 us (answered from the cache) to ~1 us (searched).
+  const std::size_t pieces = piecesFor(pool, n_queries, 128);
+  std::vector<CorrespondenceSearch::Stats> tally(pieces);
+  parallelFor(pool, n_queries, pieces, [&](std::size_t lo, std::size_t hi, std::size_t piece) {
+    CorrespondenceSearch::Stats local;  // on this thread's stack: no cache line shared with another piece
+    CorrespondenceSearch::Stats* counts = &local;
+    MapNeighbor nb[LocalMap::kMaxNeighbors];
+    for (std::size_t q = lo; q < hi; ++q) {
+      const bool edge = q < n_edges;
+      const std::size_t qi = edge ? q : q - n_edges;
+      const FeatureKind kind = edge ? FeatureKind::Edge : FeatureKind::Plane;
+      const Eigen::Vector3d& p_l = edge ? edges_l[qi] : planes_l[qi];
+      const Eigen::Vector3d q_w = T_w_l * p_l;
+      const int n = search ? search->kNearest(map, kind, qi, q_w, k, nb, counts) : map.kNearest(kind, q_w, k, nb);
+      FitStatus status = neighbourStatus(nb, n, edge ? 2 : 3, config);
+      if (status == FitStatus::Ok) {
+        const Scatter sc = search ? search->scatter(kind, qi, nb, n, counts) : scatterOf(nb, n);
+        if (edge) {
+          const LineFit fit = lineFromScatter(nb, n, sc, config);
+          status = fit.status;
+          const double half = 0.5 * config.edge_point_spacing_m;
+          if (status == FitStatus::Ok)
+            edge_c[qi] = {p_l, fit.centroid_w - half * fit.direction_w, fit.centroid_w + half * fit.direction_w};
+        } else {
+          const PlaneFit fit = planeFromScatter(nb, n, sc, config);
+          status = fit.status;
+          if (status == FitStatus::Ok) {
+            const double r = p_l.norm();
+            if (min_sin_incidence > 0.0 && r > 0.0 &&
+                std::abs(fit.normal_w.dot(T_w_l.linear() * p_l)) < min_sin_incidence * r) {
+              outcome[q] = kGrazing;
+              continue;
+            }
+            plane_c[qi] = {p_l, fit.normal_w, fit.offset_w};
+          }
+        }
       }
+      outcome[q] = status == FitStatus::Ok ? std::uint8_t(kAccepted) : std::uint8_t(statusIndex(status));
     }
-    out.planes.push_back({p_l, fit.normal_w, fit.offset_w});
-    ++out.stats.plane_accepted;
+    tally[piece] = local;
+  });
+  if (search)
+    for (const CorrespondenceSearch::Stats& t : tally) search->addStats(t);
+  Correspondences out;
+  out.edges.reserve(n_edges);
+  out.planes.reserve(planes_l.size());
+  out.stats.edge_queries = int(n_edges);
+  out.stats.plane_queries = int(planes_l.size());
+  for (std::size_t q = 0; q < n_queries; ++q) {
+    const bool edge = q < n_edges;
+    const std::size_t qi = edge ? q : q - n_edges;
+    if (outcome[q] == kAccepted) {
+      if (edge) {
+        out.edges.push_back(edge_c[qi]);
+        ++out.stats.edge_accepted;
+      } else {
+        out.planes.push_back(plane_c[qi]);
+        ++out.stats.plane_accepted;
+      }
+    } else if (outcome[q] == kGrazing) {
+      ++out.stats.plane_grazing;
+    } else {
+      ++(edge ? out.stats.edge_rejected : out.stats.plane_rejected)[outcome[q]];
+    }
   }
   return out;
 }

@@ -7,6 +7,7 @@
 
 #include "raillomer/graph/errors.h"
 #include "raillomer/graph/so3.h"
+#include "raillomer/graph/thread_pool.h"
 
 namespace raillomer::lidar {
 
@@ -139,33 +140,39 @@ Eigen::Isometry3d MotionModel::T_b0_b(double t) const {
   return T;
 }
 
-void MotionModel::deskewInPlace(double frame_t, std::vector<io::LidarPoint>* points) const {
+void MotionModel::deskewInPlace(double frame_t, std::vector<io::LidarPoint>* points, ThreadPool* pool) const {
   // T_lref_l(t) = T_l_b T_bref_b0 T_b0_b(t) T_b_l: the outer factors once, T_b0_b per point.
   const Eigen::Isometry3d T_lref_b0 = T_l_b_ * T_bref_b0_;
   const Eigen::Matrix3d R_a = T_lref_b0.linear(), R_c = T_b_l_.linear();
   const Eigen::Vector3d t_a = T_lref_b0.translation(), t_c = T_b_l_.translation();
   const bool moving = knot_t_.size() > 1;
   const std::size_t last = knot_t_.size() - 1;
-  std::size_t k = 1;  // knot interval of the previous point: frames come (nearly) in time order
-  for (io::LidarPoint& p : *points) {
-    Eigen::Vector3d q_b = R_c * Eigen::Vector3d(p.x, p.y, p.z) + t_c;
-    if (moving) {
-      const double t = std::clamp(frame_t + double(p.time_offset_s), t_begin_, t_end_);
-      // The interval upper_bound picks (first knot after t, clamped to [1, last]); the previous
-      // point's when it still holds, which saves the search for most points.
-      if (!((k == 1 || knot_t_[k - 1] <= t) && (k == last || t < knot_t_[k]))) {
-        k = static_cast<std::size_t>(std::upper_bound(knot_t_.begin(), knot_t_.end(), t) - knot_t_.begin());
-        k = std::clamp<std::size_t>(k, 1, last);
+  io::LidarPoint* const pts = points->data();
+  // Pieces of >= 2000 points: ~25 ns per point against a few us per piece.
+  const std::size_t n = points->size();
+  parallelFor(pool, n, piecesFor(pool, n, 2000), [&](std::size_t lo, std::size_t hi, std::size_t) {
+    std::size_t k = 1;  // knot interval of the previous point: frames come (nearly) in time order
+    for (std::size_t i = lo; i < hi; ++i) {
+      io::LidarPoint& p = pts[i];
+      Eigen::Vector3d q_b = R_c * Eigen::Vector3d(p.x, p.y, p.z) + t_c;
+      if (moving) {
+        const double t = std::clamp(frame_t + double(p.time_offset_s), t_begin_, t_end_);
+        // The interval upper_bound picks (first knot after t, clamped to [1, last]); the previous
+        // point's when it still holds, which saves the search for most points.
+        if (!((k == 1 || knot_t_[k - 1] <= t) && (k == last || t < knot_t_[k]))) {
+          k = static_cast<std::size_t>(std::upper_bound(knot_t_.begin(), knot_t_.end(), t) - knot_t_.begin());
+          k = std::clamp<std::size_t>(k, 1, last);
+        }
+        const double alpha = (t - knot_t_[k - 1]) / (knot_t_[k] - knot_t_[k - 1]);
+        q_b = slerpKnots(k, alpha).toRotationMatrix() * q_b;
+        if (!rotation_only_) q_b += (1.0 - alpha) * knot_p_[k - 1] + alpha * knot_p_[k];
       }
-      const double alpha = (t - knot_t_[k - 1]) / (knot_t_[k] - knot_t_[k - 1]);
-      q_b = slerpKnots(k, alpha).toRotationMatrix() * q_b;
-      if (!rotation_only_) q_b += (1.0 - alpha) * knot_p_[k - 1] + alpha * knot_p_[k];
+      const Eigen::Vector3d q = R_a * q_b + t_a;
+      p.x = static_cast<float>(q.x());
+      p.y = static_cast<float>(q.y());
+      p.z = static_cast<float>(q.z());
     }
-    const Eigen::Vector3d q = R_a * q_b + t_a;
-    p.x = static_cast<float>(q.x());
-    p.y = static_cast<float>(q.y());
-    p.z = static_cast<float>(q.z());
-  }
+  });
 }
 
 Eigen::Isometry3d MotionModel::T_bref_b(double t) const { return T_bref_b0_ * T_b0_b(t); }
@@ -244,29 +251,29 @@ std::vector<BodyMotionSample> bodySamplesFromImuVelocity(const std::vector<io::I
 }
 
 std::vector<io::LidarPoint> deskewPoints(const std::vector<io::LidarPoint>& points, double frame_t,
-                                         const MotionModel& model) {
+                                         const MotionModel& model, ThreadPool* pool) {
   std::vector<io::LidarPoint> out(points);
   // The per-point pose keeps the exact per-point time; the slerp's angle is cached per knot
   // interval and the constant factors are multiplied once (~25 ns per point).
-  model.deskewInPlace(frame_t, &out);
+  model.deskewInPlace(frame_t, &out, pool);
   return out;
 }
 
-io::LidarFrame deskew(const io::LidarFrame& frame, const MotionModel& model) {
+io::LidarFrame deskew(const io::LidarFrame& frame, const MotionModel& model, ThreadPool* pool) {
   io::LidarFrame out;
   out.t = frame.t;
   out.duration_s = frame.duration_s;
-  out.points = deskewPoints(frame.points, frame.t, model);
+  out.points = deskewPoints(frame.points, frame.t, model, pool);
   return out;
 }
 
-PreprocessedFrame deskew(const PreprocessedFrame& frame, const MotionModel& model) {
+PreprocessedFrame deskew(const PreprocessedFrame& frame, const MotionModel& model, ThreadPool* pool) {
   PreprocessedFrame out;
   out.t = frame.t;
   out.duration_s = frame.duration_s;
   out.slot = frame.slot;
   out.stats = frame.stats;
-  out.points = deskewPoints(frame.points, frame.t, model);
+  out.points = deskewPoints(frame.points, frame.t, model, pool);
   return out;
 }
 

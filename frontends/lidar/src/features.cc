@@ -7,12 +7,12 @@
 #include <limits>
 #include <numeric>
 #include <stdexcept>
-#include <thread>
 
 #include <Eigen/Eigenvalues>
 #include <nanoflann.hpp>
 
 #include "raillomer/graph/errors.h"
+#include "raillomer/graph/thread_pool.h"
 #include "raillomer/lidar/voxel.h"
 
 namespace raillomer::lidar {
@@ -20,10 +20,9 @@ namespace raillomer::lidar {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-// Most threads FeatureConfig::threads accepts (the per-chunk accumulators live on the stack).
-constexpr int kMaxThreads = 16;
-// Fewest points per thread worth a thread start (~20-50 us against ~0.1 us of work per point).
-constexpr std::size_t kMinPointsPerThread = 2000;
+// Fewest points per piece of a parallel pass (~0.1 us of work per point; a pass costs a worker's
+// wake-up, a few to tens of us, whatever its piece count).
+constexpr std::size_t kMinPointsPerPiece = 1000;
 
 void requirePositive(double v, const std::string& source, const std::string& key) {
   if (!(std::isfinite(v) && v > 0.0)) throw ConfigError(source, 0, key, "a finite value > 0", std::to_string(v));
@@ -41,21 +40,12 @@ Eigen::Vector3f pointOf(const io::LidarPoint& p) { return Eigen::Vector3f(p.x, p
 double chordToAngle(double chord) { return 2.0 * std::asin(std::min(1.0, 0.5 * chord)); }
 double angleToChord(double angle) { return 2.0 * std::sin(0.5 * std::min(angle, kPi)); }
 
-// Runs f(begin, end, chunk) over [0, n) cut into `threads` contiguous chunks, chunk 0 on the
-// calling thread and the others on threads started here (joined before returning). f must not
-// throw and must write only to its own indices or its own chunk's accumulators.
+// A per-point pass f(begin, end, piece) over [0, n), on the pool's threads when there is one, in
+// pieces(pool, n) pieces (the size of per-piece accumulators).
+std::size_t pieces(const ThreadPool* pool, std::size_t n) { return piecesFor(pool, n, kMinPointsPerPiece); }
 template <class F>
-void forChunks(std::size_t n, int threads, F&& f) {
-  const std::size_t chunks = std::size_t(std::max(1, threads));
-  if (chunks == 1 || n < kMinPointsPerThread * chunks) {
-    f(std::size_t(0), n, std::size_t(0));
-    return;
-  }
-  std::vector<std::thread> pool;
-  pool.reserve(chunks - 1);
-  for (std::size_t c = 1; c < chunks; ++c) pool.emplace_back([&f, n, c, chunks] { f(n * c / chunks, n * (c + 1) / chunks, c); });
-  f(std::size_t(0), n / chunks, std::size_t(0));
-  for (std::thread& t : pool) t.join();
+void forPieces(ThreadPool* pool, std::size_t n, F&& f) {
+  parallelFor(pool, n, pieces(pool, n), f);
 }
 
 }  // namespace
@@ -104,7 +94,7 @@ template <class Suppress>
 void selectPerRegion(const std::vector<Eigen::Vector3f>& pts, const std::vector<float>& score,
                      const std::vector<char>& edge_ok, double edge_min, double plane_max, const FeatureConfig& config,
                      Suppress suppress, Buffers* buf, FeatureSet* out, std::vector<Eigen::Vector3f>* edges,
-                     std::vector<Eigen::Vector3f>* planes) {
+                     std::vector<Eigen::Vector3f>* planes, ThreadPool* pool) {
   const std::size_t n = pts.size();
   if (n == 0) return;
   // Cells are equal slices of azimuth atan2(y, x) and elevation atan2(z, |xy|) between their
@@ -122,8 +112,8 @@ void selectPerRegion(const std::vector<Eigen::Vector3f>& pts, const std::vector<
     float el_lo = std::numeric_limits<float>::infinity(), el_hi = -std::numeric_limits<float>::infinity();
     bool behind = false;
   };
-  Bounds chunk_bounds[kMaxThreads];
-  forChunks(n, config.threads, [&](std::size_t lo, std::size_t hi, std::size_t c) {
+  std::vector<Bounds> chunk_bounds(pieces(pool, n));
+  forPieces(pool, n, [&](std::size_t lo, std::size_t hi, std::size_t c) {
     Bounds bd;
     for (std::size_t i = lo; i < hi; ++i) {
       const Eigen::Vector3f& p = pts[i];
@@ -139,7 +129,7 @@ void selectPerRegion(const std::vector<Eigen::Vector3f>& pts, const std::vector<
   });
   // min / max are exact: the bounds do not depend on the chunking.
   Bounds all;
-  for (int c = 0; c < std::max(1, config.threads); ++c) {
+  for (std::size_t c = 0; c < chunk_bounds.size(); ++c) {
     all.behind |= chunk_bounds[c].behind;
     all.az_lo = std::min(all.az_lo, chunk_bounds[c].az_lo);
     all.az_hi = std::max(all.az_hi, chunk_bounds[c].az_hi);
@@ -189,9 +179,13 @@ void selectPerRegion(const std::vector<Eigen::Vector3f>& pts, const std::vector<
   }
   std::vector<char>& taken = buf->taken;
   taken.assign(n, 0);
+  // Stable sorts on (score, index): deterministic whatever the standard library. Each cell on
+  // its own (in parallel); the picks below, which suppress across cells, in cell order.
+  const auto by_score = [&](std::uint32_t a, std::uint32_t b) { return score[a] > score[b]; };
+  parallelFor(pool, cell.size(), piecesFor(pool, cell.size(), 1), [&](std::size_t lo, std::size_t hi, std::size_t) {
+    for (std::size_t k = lo; k < hi; ++k) std::stable_sort(cell[k].begin(), cell[k].end(), by_score);
+  });
   for (std::vector<std::uint32_t>& c : cell) {
-    // Stable sorts on (score, index): deterministic whatever the standard library.
-    std::stable_sort(c.begin(), c.end(), [&](std::uint32_t a, std::uint32_t b) { return score[a] > score[b]; });
     int n_edges = 0;
     for (std::uint32_t i : c) {
       if (n_edges >= config.max_edges_per_region || score[i] <= edge_min) break;
@@ -247,9 +241,6 @@ void FeatureConfig::validate(const std::string& source, const std::string& p) co
     throw ConfigError(source, 0, p + ".edge_min_residual_m", "0 < plane_max_residual_m < edge_min_residual_m (m)",
                       std::to_string(plane_max_residual_m) + " / " + std::to_string(edge_min_residual_m));
   requireAtLeast(spatial_neighbours, 5, source, p + ".spatial_neighbours");
-  if (threads < 1 || threads > kMaxThreads)
-    throw ConfigError(source, 0, p + ".threads", "an integer in [1, " + std::to_string(kMaxThreads) + "]",
-                      std::to_string(threads));
   requirePositive(spatial_max_radius_m, source, p + ".spatial_max_radius_m");
   requireAtLeast(region_azimuth_bins, 1, source, p + ".region_azimuth_bins");
   requireAtLeast(region_elevation_bins, 1, source, p + ".region_elevation_bins");
@@ -269,7 +260,7 @@ constexpr std::uint8_t kLinked = 1, kOccluded = 2, kDepthEdge = 4;
 // lasers; slot[i] = slot counter, or null: every pair adjacent), into buf->rough and
 // buf->edge_ok (local maximum of roughness over its own window, or a depth edge).
 void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* slot, const FeatureConfig& config,
-                    Buffers* buf, FeatureStats* stats_out) {
+                    Buffers* buf, FeatureStats* stats_out, ThreadPool* pool) {
   FeatureStats stats;
   const std::size_t n = p.size();
   stats.input = n;
@@ -281,7 +272,6 @@ void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* 
     if (stats_out) *stats_out = stats;
     return;
   }
-  const int threads = config.threads;
   std::vector<double>& r = buf->r;
   std::vector<Eigen::Vector3d>& dir = buf->dir;
   std::vector<double>& step = buf->step;
@@ -297,7 +287,7 @@ void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* 
   // [w dx dx, w dy dx, w dz dx, w dy dy, w dz dy, w dz dz, r^3 d, r^2 d].
   std::vector<std::array<double, 12>>& moment = buf->moment;
   moment.resize(n);
-  forChunks(n, threads, [&](std::size_t lo, std::size_t hi, std::size_t) {
+  forPieces(pool, n, [&](std::size_t lo, std::size_t hi, std::size_t) {
     for (std::size_t i = lo; i < hi; ++i) {
       r[i] = double(p[i].norm());
       dir[i] = r[i] > 0 ? Eigen::Vector3d(p[i].cast<double>() / r[i]) : Eigen::Vector3d::UnitX();
@@ -308,7 +298,7 @@ void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* 
                    r3 * d.x(), r3 * d.y(), r3 * d.z(), r2 * d.x(), r2 * d.y(), r2 * d.z()};
     }
   });
-  forChunks(n - 1, threads, [&](std::size_t lo, std::size_t hi, std::size_t) {
+  forPieces(pool, n - 1, [&](std::size_t lo, std::size_t hi, std::size_t) {
     for (std::size_t i = lo; i < hi; ++i) {
       const bool slot_ok = !slot || (slot[i + 1] > slot[i] && slot[i + 1] - slot[i] <= std::uint32_t(config.max_slot_gap));
       std::uint8_t bits = 0;
@@ -379,10 +369,10 @@ void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* 
   struct Counts {
     std::size_t occluded = 0, grazing = 0, no_neighbourhood = 0;
   };
-  Counts counts[kMaxThreads];
+  std::vector<Counts> counts(pieces(pool, n));
   // The window fit of every point: independent per point, in parallel.
-  forChunks(n, threads, [&](std::size_t lo, std::size_t hi, std::size_t c) {
-    Counts& cnt = counts[c];
+  forPieces(pool, n, [&](std::size_t lo, std::size_t hi, std::size_t c) {
+    Counts cnt;  // on this thread's stack: no cache line shared with another piece's counts
     for (std::size_t i = lo; i < hi; ++i) {
       const bool occluded = flag[i] & kOccluded, depth_edge = flag[i] & kDepthEdge;
       if (occluded && !depth_edge) {
@@ -444,15 +434,16 @@ void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* 
       }
       rough[i] = float(std::sqrt(sse / double(a + b + 1)));
     }
+    counts[c] = cnt;
   });
-  for (int c = 0; c < std::max(1, threads); ++c) {
+  for (std::size_t c = 0; c < counts.size(); ++c) {
     stats.occluded += counts[c].occluded;
     stats.grazing += counts[c].grazing;
     stats.no_neighbourhood += counts[c].no_neighbourhood;
   }
   // Edge candidates: local maxima of roughness over their own window (a crease lifts the
   // roughness of every window that contains it; the peak is the window centred on it).
-  forChunks(n, threads, [&](std::size_t lo, std::size_t hi, std::size_t) {
+  forPieces(pool, n, [&](std::size_t lo, std::size_t hi, std::size_t) {
     for (std::size_t i = lo; i < hi; ++i) {
       if (rough[i] < 0.f || edge_ok[i]) continue;
       bool peak = true;
@@ -524,7 +515,7 @@ std::vector<float> sequenceRoughness(const PreprocessedFrame& frame, const Featu
                                      FeatureStats* stats) {
   Buffers buf;
   perLineSequence(frame, config, &buf);
-  sequenceScores(buf.p, buf.slot.data(), config, &buf, stats);
+  sequenceScores(buf.p, buf.slot.data(), config, &buf, stats, nullptr);
   std::vector<float> out(buf.rough.size());
   for (std::size_t j = 0; j < buf.rough.size(); ++j) out[buf.order[j]] = buf.rough[j];
   return out;
@@ -535,9 +526,9 @@ FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& 
   return extractFeatures(frame, config, &workspace);
 }
 
-FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& config, FeatureWorkspace* workspace) {
+FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& config, FeatureWorkspace* workspace,
+                           ThreadPool* pool) {
   if (!workspace) throw std::invalid_argument("extractFeatures: workspace must not be null");
-  if (config.threads < 1 || config.threads > kMaxThreads) config.validate();  // throws, naming the key
   Buffers& buf = workspace->buffers();
   FeatureSet out;
   const std::size_t n = frame.points.size();
@@ -549,7 +540,7 @@ FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& 
 
   if (config.method == FeatureMethod::kSequence) {
     perLineSequence(frame, config, &buf);  // pts: the points in sequence order
-    sequenceScores(pts, buf.slot.data(), config, &buf, &out.stats);
+    sequenceScores(pts, buf.slot.data(), config, &buf, &out.stats, pool);
     const std::size_t k = std::size_t(config.min_half_window);
     selectPerRegion(pts, buf.rough, buf.edge_ok, config.edge_min_residual_m, config.plane_max_residual_m, config,
                     [&](std::uint32_t i, std::vector<char>* taken) {
@@ -557,7 +548,7 @@ FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& 
                       const std::size_t lo = i > k ? i - k : 0, hi = std::min(n - 1, std::size_t(i) + k);
                       for (std::size_t j = lo; j <= hi; ++j) (*taken)[j] = 1;
                     },
-                    &buf, &out, &edges, &planes);
+                    &buf, &out, &edges, &planes, pool);
   } else {
     pts.resize(n);
     for (std::size_t i = 0; i < n; ++i) pts[i] = pointOf(frame.points[i]);
@@ -569,28 +560,35 @@ FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& 
     if (n >= 5) {
       CloudAdaptor adaptor{pts};
       KdTree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10));
-      std::vector<float> d2(kk);
       const float r2max = float(config.spatial_max_radius_m * config.spatial_max_radius_m);
-      for (std::size_t i = 0; i < n; ++i) {
-        std::uint32_t* idx = &nn[i * kk];
-        const std::size_t found = tree.knnSearch(pts[i].data(), kk, idx, d2.data());
-        if (found < kk || d2[found - 1] > r2max) {
-          ++out.stats.no_neighbourhood;
-          continue;
+      // Every point's neighbourhood on its own: in parallel (the tree's queries are const).
+      std::vector<std::size_t> no_neighbourhood(pieces(pool, n), 0);
+      forPieces(pool, n, [&](std::size_t lo, std::size_t hi, std::size_t c) {
+        std::vector<float> d2(kk);
+        std::size_t lonely = 0;
+        for (std::size_t i = lo; i < hi; ++i) {
+          std::uint32_t* idx = &nn[i * kk];
+          const std::size_t found = tree.knnSearch(pts[i].data(), kk, idx, d2.data());
+          if (found < kk || d2[found - 1] > r2max) {
+            ++lonely;
+            continue;
+          }
+          Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+          for (std::size_t j = 0; j < found; ++j) mean += pts[idx[j]].cast<double>();
+          mean /= double(found);
+          Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+          for (std::size_t j = 0; j < found; ++j) {
+            const Eigen::Vector3d d = pts[idx[j]].cast<double>() - mean;
+            cov.noalias() += d * d.transpose();
+          }
+          cov /= double(found);
+          Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
+          es.computeDirect(cov, Eigen::EigenvaluesOnly);
+          rough[i] = float(std::sqrt(std::max(0.0, es.eigenvalues()[0])));  // RMS distance to the best plane
         }
-        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-        for (std::size_t j = 0; j < found; ++j) mean += pts[idx[j]].cast<double>();
-        mean /= double(found);
-        Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-        for (std::size_t j = 0; j < found; ++j) {
-          const Eigen::Vector3d d = pts[idx[j]].cast<double>() - mean;
-          cov.noalias() += d * d.transpose();
-        }
-        cov /= double(found);
-        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es;
-        es.computeDirect(cov, Eigen::EigenvaluesOnly);
-        rough[i] = float(std::sqrt(std::max(0.0, es.eigenvalues()[0])));  // RMS distance to the best plane
-      }
+        no_neighbourhood[c] = lonely;
+      });
+      for (std::size_t c : no_neighbourhood) out.stats.no_neighbourhood += c;
     } else {
       out.stats.no_neighbourhood = n;
     }
@@ -607,7 +605,7 @@ FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& 
                     [&](std::uint32_t i, std::vector<char>* taken) {
                       for (std::size_t j = 0; j < kk; ++j) (*taken)[nn[std::size_t(i) * kk + j]] = 1;
                     },
-                    &buf, &out, &edges, &planes);
+                    &buf, &out, &edges, &planes, pool);
   }
   out.edges_l = voxelDownsample(edges, config.edge_leaf_m);
   out.planes_l = voxelDownsample(planes, config.plane_leaf_m);

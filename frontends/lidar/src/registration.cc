@@ -193,11 +193,11 @@ SolveSummary solvePoseLm(const std::vector<FactorPtr>& factors, Values& values, 
 
 Correspondences lineCorrespondences(const LineMapTerm& lines, const Eigen::Isometry3d& T_w_b,
                                     const Eigen::Isometry3d& T_b_l, const CorrespondenceConfig& config,
-                                    CorrespondenceSearch* search) {
+                                    CorrespondenceSearch* search, ThreadPool* pool) {
   if (!lines.map || !lines.points_l)
     throw std::invalid_argument("lidar: a LineMapTerm needs both a map and its points");
   Correspondences c =
-      findCorrespondences(*lines.map, *lines.points_l, {}, T_w_b, T_b_l, config, search ? search : lines.search);
+      findCorrespondences(*lines.map, *lines.points_l, {}, T_w_b, T_b_l, config, search ? search : lines.search, pool);
   if (lines.vertical_only) {
     c.planes = verticalPlanesOfLines(c.edges, lines.up_w);
     c.edges.clear();
@@ -209,7 +209,7 @@ RegistrationResult registerScanToMap(const LocalMap& map, const std::vector<Eige
                                      const std::vector<Eigen::Vector3d>& planes_l,
                                      const Eigen::Isometry3d& T_w_b_guess, const Eigen::Isometry3d& T_b_l,
                                      const RegistrationConfig& config, CorrespondenceSearch* search,
-                                     const LineMapTerm* lines) {
+                                     const LineMapTerm* lines, ThreadPool* pool) {
   validate(config);
   RegistrationResult result;
   result.T_w_b = T_w_b_guess;
@@ -229,12 +229,14 @@ RegistrationResult registerScanToMap(const LocalMap& map, const std::vector<Eige
   CorrespondenceSearch* line_search = lines && lines->search ? lines->search : &own_line_search;
   for (int outer = 0; outer < config.max_outer_iterations; ++outer) {
     const Eigen::Isometry3d T_before = values.pose(kPoseKey);
-    Correspondences c = findCorrespondences(map, edges_l, planes_l, T_before, T_b_l, config.correspondence, search);
+    Correspondences c =
+        findCorrespondences(map, edges_l, planes_l, T_before, T_b_l, config.correspondence, search, pool);
     result.last_stats = c.stats;
     result.num_edges = static_cast<int>(c.edges.size());
     result.num_planes = static_cast<int>(c.planes.size());
     if (lines) {
-      const Correspondences cl = lineCorrespondences(*lines, T_before, T_b_l, config.correspondence, line_search);
+      const Correspondences cl =
+          lineCorrespondences(*lines, T_before, T_b_l, config.correspondence, line_search, pool);
       result.num_lines = static_cast<int>(cl.edges.size() + cl.planes.size());
       c.edges.insert(c.edges.end(), cl.edges.begin(), cl.edges.end());
       c.planes.insert(c.planes.end(), cl.planes.begin(), cl.planes.end());

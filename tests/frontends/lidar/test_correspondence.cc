@@ -11,6 +11,7 @@
 #include "raillomer/factors/lidar_edge.h"
 #include "raillomer/factors/lidar_plane.h"
 #include "raillomer/graph/errors.h"
+#include "raillomer/graph/thread_pool.h"
 #include "raillomer/graph/values.h"
 #include "raillomer/lidar/correspondence.h"
 #include "raillomer_catch.h"
@@ -331,7 +332,9 @@ bool sameCorrespondences(const Correspondences& a, const Correspondences& b) {
     if (a.stats.edge_rejected[s] != b.stats.edge_rejected[s] || a.stats.plane_rejected[s] != b.stats.plane_rejected[s])
       return false;
   }
-  return true;
+  return a.stats.edge_queries == b.stats.edge_queries && a.stats.plane_queries == b.stats.plane_queries &&
+         a.stats.edge_accepted == b.stats.edge_accepted && a.stats.plane_accepted == b.stats.plane_accepted &&
+         a.stats.plane_grazing == b.stats.plane_grazing;
 }
 
 }  // namespace
@@ -432,6 +435,42 @@ TEST_CASE("the neighbour cache gives the same correspondences as fresh searches 
   CHECK(search.stats().searches - searches_before == static_cast<int>(scan_edges.size() + scan_planes.size()));
   REQUIRE(sameCorrespondences(
       cached, findCorrespondences(map, scan_edges, scan_planes, T, Eigen::Isometry3d::Identity(), cfg)));
+
+  // On a thread pool, with and without a cache: the same correspondences, counts and cache
+  // statistics, in the same order. With the sensor 1.5 m over the patches and an 8 deg cut,
+  // the farther planes (beyond ~10.7 m) are refused as grazing, so that count is compared too.
+  CorrespondenceConfig cut = cfg;
+  cut.plane_min_incidence_deg = 8.0;
+  const Eigen::Vector3d up(0.0, 0.0, 1.5);
+  std::vector<Eigen::Vector3d> edges_up = scan_edges, planes_up = scan_planes;  // in a sensor frame 1.5 m up
+  for (Eigen::Vector3d& p : edges_up) p -= up;
+  for (Eigen::Vector3d& p : planes_up) p -= up;
+  for (int threads : {2, 3}) {
+    raillomer::ThreadPool pool(threads);
+    CorrespondenceSearch serial_search, pooled_search;
+    Eigen::Isometry3d Tp = Eigen::Isometry3d::Identity();
+    Tp.translation() = up;
+    int grazing = 0;
+    for (double step_m : {0.0, 0.01, 0.001, 0.3}) {
+      Tp.translation() += Eigen::Vector3d(step_m, -step_m, 0.0);
+      const Correspondences serial =
+          findCorrespondences(map, edges_up, planes_up, Tp, Eigen::Isometry3d::Identity(), cut, &serial_search);
+      const Correspondences pooled = findCorrespondences(map, edges_up, planes_up, Tp, Eigen::Isometry3d::Identity(),
+                                                         cut, &pooled_search, &pool);
+      const Correspondences pooled_fresh = findCorrespondences(map, edges_up, planes_up, Tp,
+                                                               Eigen::Isometry3d::Identity(), cut, nullptr, &pool);
+      INFO("threads " << threads << ", step " << step_m << " m: " << serial.stats.summary());
+      REQUIRE(serial.planes.size() > 100);
+      CHECK(sameCorrespondences(serial, pooled));
+      CHECK(sameCorrespondences(serial, pooled_fresh));
+      CHECK(pooled_search.stats().searches == serial_search.stats().searches);
+      CHECK(pooled_search.stats().reused == serial_search.stats().reused);
+      CHECK(pooled_search.stats().scatters_reused == serial_search.stats().scatters_reused);
+      grazing += serial.stats.plane_grazing;
+    }
+    CHECK(grazing > 0);
+    CHECK(serial_search.stats().reused > 0);
+  }
 }
 
 TEST_CASE("verticalPlanesOfLines keeps a point's height over its line and drops the sideways offset", "[lidar]") {

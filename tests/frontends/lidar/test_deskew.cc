@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "raillomer/graph/so3.h"
+#include "raillomer/graph/thread_pool.h"
 #include "raillomer/lidar/deskew.h"
 #include "raillomer/lidar/preprocess.h"
 #include "synthetic_scans.h"
@@ -272,4 +273,22 @@ TEST_CASE("deskewing does not depend on the order of the points in time", "[lida
     differing += !(p.x == q.x && p.y == q.y && p.z == q.z);
   }
   CHECK(differing == 0);
+  // On a thread pool, in pieces that each start their own knot interval: the same bits, in time
+  // order and shuffled (several pieces: >= 2000 points each, and this frame has more).
+  REQUIRE(pre.points.size() >= 4000);
+  for (int threads : {2, 3}) {
+    ThreadPool pool(threads);
+    for (const PreprocessedFrame* in : {&sorted, &shuffled}) {
+      const PreprocessedFrame serial = deskew(*in, model), pooled = deskew(*in, model, &pool);
+      REQUIRE(pooled.points.size() == serial.points.size());
+      int differ = 0;
+      for (std::size_t i = 0; i < serial.points.size(); ++i) {
+        const io::LidarPoint& p = serial.points[i];
+        const io::LidarPoint& q = pooled.points[i];
+        differ += !(p.x == q.x && p.y == q.y && p.z == q.z && p.time_offset_s == q.time_offset_s &&
+                    p.intensity == q.intensity);
+      }
+      CHECK(differ == 0);
+    }
+  }
 }

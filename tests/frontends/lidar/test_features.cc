@@ -2,10 +2,14 @@
 // creases and silhouettes, planes on its faces; occluded and grazing returns are never features;
 // the region caps bound the counts; the spatial alternative agrees.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <future>
+#include <thread>
 
 #include "raillomer/graph/errors.h"
+#include "raillomer/graph/thread_pool.h"
 #include "raillomer/lidar/features.h"
 #include "raillomer/lidar/preprocess.h"
 #include "synthetic_scans.h"
@@ -183,8 +187,11 @@ TEST_CASE("feature config errors name the key", "[lidar][features]") {
   CHECK_NOTHROW(lt::featureConfig().validate());
 }
 
-TEST_CASE("a reused workspace, two threads or shuffled input order give the same features", "[lidar][features]") {
+TEST_CASE("a reused workspace, a thread pool or shuffled input order give the same features", "[lidar][features]") {
   const PreprocessedFrame pre = scanOf(lt::boxRoom(), 0.02);
+  // Enough points for several pieces per pass (1000 points each) on the pools below.
+  REQUIRE(pre.points.size() >= 8000);
+  ThreadPool pool2(2), pool3(3);
   for (int lines : {1, 6}) {
     FeatureConfig cfg = lt::featureConfig();
     cfg.interleaved_lines = lines;
@@ -207,20 +214,34 @@ TEST_CASE("a reused workspace, two threads or shuffled input order give the same
     CHECK(same(extractFeatures(pre, cfg, &ws)));
     (void)extractFeatures(half, cfg, &ws);
     CHECK(same(extractFeatures(pre, cfg, &ws)));
-    // Threads split only independent per-point work.
-    FeatureConfig threaded = cfg;
-    threaded.threads = 2;
-    CHECK(same(extractFeatures(pre, threaded, &ws)));
+    // The pools split only independent per-point work (and the per-cell sorts).
+    CHECK(same(extractFeatures(pre, cfg, &ws, &pool2)));
+    CHECK(same(extractFeatures(pre, cfg, &ws, &pool3)));
+    // Busy with a job that waits until the pass is over, pool2's only worker takes no piece.
+    std::atomic<bool> pass_done{false};
+    std::future<void> job = pool2.submit([&] {
+      while (!pass_done) std::this_thread::yield();
+    });
+    CHECK(same(extractFeatures(pre, cfg, &ws, &pool2)));
+    pass_done = true;
+    job.get();
     // The per-laser sequence comes from the point times: reversing the input order (so that
     // every laser needs the in-laser sort) changes nothing.
     PreprocessedFrame reversed = pre;
     std::reverse(reversed.points.begin(), reversed.points.end());
     CHECK(same(extractFeatures(reversed, cfg)));
   }
-  FeatureConfig bad = lt::featureConfig();
-  bad.threads = 0;
-  CHECK_THROWS_AS(extractFeatures(pre, bad), ConfigError);
-  CHECK_THROWS_AS(bad.validate(), ConfigError);
+  // The spatial method's k-NN neighbourhoods on the pool, too.
+  FeatureConfig spatial = lt::featureConfig();
+  spatial.method = FeatureMethod::kSpatial;
+  const FeatureSet ref = extractFeatures(pre, spatial);
+  REQUIRE(ref.planes_l.size() > 100);
+  FeatureWorkspace ws;
+  const FeatureSet pooled = extractFeatures(pre, spatial, &ws, &pool2);
+  CHECK(pooled.edges_l == ref.edges_l);
+  CHECK(pooled.planes_l == ref.planes_l);
+  CHECK(pooled.stats.no_neighbourhood == ref.stats.no_neighbourhood);
+  CHECK(pooled.stats.edge_candidates == ref.stats.edge_candidates);
 }
 
 TEST_CASE("a field of view reaching behind the sensor (x <= 0) gives the same features, turned", "[lidar][features]") {

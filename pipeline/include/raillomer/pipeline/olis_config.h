@@ -90,6 +90,11 @@ struct OlisLidarWeightConfig {
 };
 
 struct OlisLidarConfig {
+  // Threads of the LiDAR front end, the pipeline's own included (one ThreadPool, started with
+  // the pipeline): the deskew, the feature passes and the correspondence search run in pieces
+  // on them, and the rail extraction (rail.extract_in_parallel) beside the features. The result
+  // does not depend on it, bit for bit. 1 = everything on the pipeline's thread.
+  int threads = 1;
   lidar::PreprocessConfig preprocess;
   lidar::MotionModelConfig deskew;
   lidar::FeatureConfig features;
@@ -186,8 +191,9 @@ struct OlisRailConfig {
   double sigma_scale = 1.0;
   // Robust kernel scale on the whitened residual (Huber, dimensionless).
   double huber_scale = 3.0;
-  // Extract the rails on a second thread while the features are extracted (both read the same
-  // deskewed frame; results are identical either way).
+  // Extract the rails as a job on the LiDAR front end's pool (lidar.threads >= 2) while the
+  // features are extracted: both read the same deskewed frame, results are identical either way.
+  // The feature passes take the pieces the busy worker cannot. With lidar.threads 1, after them.
   bool extract_in_parallel = true;
   // The detected rail heads' inlier points, voxel down-sampled at rail_point_leaf_m (m), matched
   // against a map of the keyframes' rail heads (lidar::LineMapTerm): kLine as point-to-line

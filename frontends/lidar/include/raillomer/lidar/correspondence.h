@@ -31,6 +31,7 @@
 #include "raillomer/lidar/local_map.h"
 
 namespace raillomer {
+class ThreadPool;  // raillomer/graph/thread_pool.h
 class Factor;  // raillomer/graph/factor.h (not included here: it pulls in Ceres' manifold header)
 }
 
@@ -193,8 +194,11 @@ class CorrespondenceSearch {
     int count = 0;       // candidates (0: nothing cached)
   };
   // The k nearest of kind `kind` to q_w into out (nearest first); query `index` of that kind.
+  // Counts go to *tally when given (a piece of a parallel pass, added with addStats after it),
+  // else to stats(). Distinct queries may be answered on distinct threads at once.
   int kNearest(const LocalMap& map, FeatureKind kind, std::size_t index, const Eigen::Vector3d& q_w, int k,
-               MapNeighbor* out);
+               MapNeighbor* out, Stats* tally = nullptr);
+  void addStats(const Stats& tally);
   // Forgets every entry unless the map and its revision are those of the last call.
   void bind(const LocalMap& map, std::size_t num_edges, std::size_t num_planes, int k);
 
@@ -209,8 +213,9 @@ class CorrespondenceSearch {
   // The scatter of nb[0..count) (count <= the bound k), the neighbours of query `index` of that
   // kind: the one kept from its last call when they are the same points in the same order (the
   // registration's later outer iterations mostly find the same neighbours), else computed
-  // and kept. The same numbers either way.
-  const Scatter& scatter(FeatureKind kind, std::size_t index, const MapNeighbor* nb, int count);
+  // and kept. The same numbers either way. Counts as kNearest.
+  const Scatter& scatter(FeatureKind kind, std::size_t index, const MapNeighbor* nb, int count,
+                         Stats* tally = nullptr);
 
  private:
   const LocalMap* map_ = nullptr;
@@ -227,11 +232,12 @@ class CorrespondenceSearch {
 
 // Matches the scan features (in L) to the map at the pose guess T_w_l = T_w_b * T_b_l. With a
 // search cache (not null), earlier neighbour sets are reused where they are provably unchanged
-// (the result is the same).
+// (the result is the same). With a pool, pieces of the queries are matched on its threads and
+// gathered in query order: the same correspondences and counts, bit for bit.
 Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen::Vector3d>& edges_l,
                                     const std::vector<Eigen::Vector3d>& planes_l, const Eigen::Isometry3d& T_w_b,
                                     const Eigen::Isometry3d& T_b_l, const CorrespondenceConfig& config,
-                                    CorrespondenceSearch* search = nullptr);
+                                    CorrespondenceSearch* search = nullptr, ThreadPool* pool = nullptr);
 
 // The height part of line correspondences: for each map line (direction u), the plane through
 // it whose normal is the unit vector of up_w orthogonal to u (n = (up - (up.u) u) / |...|). Its

@@ -27,6 +27,10 @@
 #include "raillomer/io/messages.h"
 #include "raillomer/lidar/preprocess.h"
 
+namespace raillomer {
+class ThreadPool;  // raillomer/graph/thread_pool.h
+}
+
 namespace raillomer::lidar {
 
 // Angular rate and velocity of B's origin, both in B, at time t.
@@ -68,8 +72,9 @@ class MotionModel {
   Eigen::Isometry3d T_lref_l(double t) const;
   // Every point p_l (at time frame_t + time_offset_s, clamped to the span) replaced by
   // T_lref_l(t) p_l, in place: what deskewPoints does, with the constant factors of T_lref_l
-  // multiplied once (the same transform up to double rounding).
-  void deskewInPlace(double frame_t, std::vector<io::LidarPoint>* points) const;
+  // multiplied once (the same transform up to double rounding). Points are independent: with a
+  // pool, pieces of the points run on its threads (the same result, bit for bit).
+  void deskewInPlace(double frame_t, std::vector<io::LidarPoint>* points, ThreadPool* pool = nullptr) const;
   // Knots (times, T_{B_0 B(t_k)} with B_0 = B(tBegin)), for inspection.
   const std::vector<double>& knotTimes() const { return knot_t_; }
 
@@ -119,10 +124,11 @@ std::vector<BodyMotionSample> bodySamplesFromImuVelocity(const std::vector<io::I
 // Every point of `points` (times frame_t + time_offset_s) expressed in L(model.referenceTime()).
 // Time offsets are kept unchanged; a point time outside the model's span is clamped to it
 // (the model span should be the frame span).
+// With a pool: on its threads (MotionModel::deskewInPlace), the same result.
 std::vector<io::LidarPoint> deskewPoints(const std::vector<io::LidarPoint>& points, double frame_t,
-                                         const MotionModel& model);
+                                         const MotionModel& model, ThreadPool* pool = nullptr);
 // Convenience: the whole frame / a preprocessed frame, in place of the points.
-io::LidarFrame deskew(const io::LidarFrame& frame, const MotionModel& model);
-PreprocessedFrame deskew(const PreprocessedFrame& frame, const MotionModel& model);
+io::LidarFrame deskew(const io::LidarFrame& frame, const MotionModel& model, ThreadPool* pool = nullptr);
+PreprocessedFrame deskew(const PreprocessedFrame& frame, const MotionModel& model, ThreadPool* pool = nullptr);
 
 }  // namespace raillomer::lidar

@@ -56,6 +56,10 @@
 
 #include "raillomer/lidar/preprocess.h"
 
+namespace raillomer {
+class ThreadPool;  // raillomer/graph/thread_pool.h
+}
+
 namespace raillomer::lidar {
 
 enum class FeatureMethod { kSequence, kSpatial };
@@ -111,14 +115,6 @@ struct FeatureConfig {
   double edge_leaf_m = 0.2;   // m, edges are sparse and thin: a fine grid keeps their lines
   double plane_leaf_m = 0.4;  // m, planes are many: a coarser grid caps the cost of matching
 
-  // Threads of the per-point passes (count, 1-16; started per call and joined before it
-  // returns). Every point's roughness is computed independently, so the result does not depend
-  // on this. 1: on the shared 2-core machine (load 2.4-6) a second thread waited for a core
-  // and made a frame slower in wall time (sim-test-straight frames: 2.5 ms with 1 thread,
-  // 2.8-12.7 ms with 2, the same CPU time); 2 can only pay where a core is otherwise idle
-  // (not measured: the machine never was).
-  int threads = 1;
-
   void validate(const std::string& source = "<lidar features config>",
                 const std::string& key_prefix = "lidar.features") const;
 };
@@ -169,8 +165,11 @@ class FeatureWorkspace {
   std::unique_ptr<Buffers> buffers_;
 };
 
-// The same result as extractFeatures(frame, config), with the scratch buffers of `workspace`
-// (not null). Throws ConfigError for config.threads outside [1, 16].
-FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& config, FeatureWorkspace* workspace);
+// The same result as extractFeatures(frame, config), bit for bit, with the scratch buffers of
+// `workspace` (not null), and the per-point passes (scores, window fits, edge peaks, FoV cells,
+// the per-cell sorts) on the threads of `pool` when it is given: every point's score is computed
+// on its own, so the result does not depend on the pool.
+FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& config, FeatureWorkspace* workspace,
+                           ThreadPool* pool = nullptr);
 
 }  // namespace raillomer::lidar

@@ -96,10 +96,11 @@ struct LineMapTerm {
 
 // The term's matches at T_w_b: its points queried as edges of its map, as edge
 // correspondences, or with vertical_only as the planes of verticalPlanesOfLines. `search`: the
-// neighbour cache to use (the term's own when null and the term has one).
+// neighbour cache to use (the term's own when null and the term has one). `pool`: as in
+// findCorrespondences.
 Correspondences lineCorrespondences(const LineMapTerm& lines, const Eigen::Isometry3d& T_w_b,
                                     const Eigen::Isometry3d& T_b_l, const CorrespondenceConfig& config,
-                                    CorrespondenceSearch* search = nullptr);
+                                    CorrespondenceSearch* search = nullptr, ThreadPool* pool = nullptr);
 
 // Registers scan features (in L) to the map, from the guess T_w_b; T_b_l is the LiDAR extrinsic
 // (identity for a LiDAR-only problem where B = L).
@@ -107,11 +108,13 @@ Correspondences lineCorrespondences(const LineMapTerm& lines, const Eigen::Isome
 // pass one to reuse it in a findCorrespondences call on the same map and features afterwards.
 // `lines` (optional): the extra line term above; its matches are counted in num_lines (not in
 // num_edges) and count towards min_correspondences.
+// `pool` (optional): the correspondence searches run on its threads (findCorrespondences; the
+// same result).
 RegistrationResult registerScanToMap(const LocalMap& map, const std::vector<Eigen::Vector3d>& edges_l,
                                      const std::vector<Eigen::Vector3d>& planes_l,
                                      const Eigen::Isometry3d& T_w_b_guess, const Eigen::Isometry3d& T_b_l,
                                      const RegistrationConfig& config, CorrespondenceSearch* search = nullptr,
-                                     const LineMapTerm* lines = nullptr);
+                                     const LineMapTerm* lines = nullptr, ThreadPool* pool = nullptr);
 
 // Scan-to-scan: the target scan's features (in its own LiDAR frame, which plays W) form a map
 // of one scan; returns T_target_source in result.T_w_b (B = L).
