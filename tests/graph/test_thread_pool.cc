@@ -97,12 +97,13 @@ TEST_CASE("the caller finishes a pass alone while the only worker runs a job", "
   for (int r : ran_on_caller) CHECK(r == 1);
   release = true;
   job.get();
-  // Free again, the worker takes part (the caller cannot take all 64 pieces before it wakes when
-  // each piece waits for the other thread to have run one).
+  // Free again, the worker takes part: each piece waits (up to 50 ms, 3.2 s over the 64 pieces:
+  // far beyond a wake-up even on a loaded machine) until another thread has run a piece, so the
+  // caller cannot take them all before the worker wakes.
   std::atomic<int> on_worker{0};
   pool.parallelFor(64, 64, [&](std::size_t, std::size_t, std::size_t) {
     if (std::this_thread::get_id() != caller) ++on_worker;
-    const auto t_end = std::chrono::steady_clock::now() + std::chrono::milliseconds(5);
+    const auto t_end = std::chrono::steady_clock::now() + std::chrono::milliseconds(50);
     while (on_worker == 0 && std::chrono::steady_clock::now() < t_end) std::this_thread::yield();
   });
   CHECK(on_worker > 0);
