@@ -11,6 +11,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "raillomer/graph/so3.h"
+#include "raillomer/graph/thread_pool.h"
 #include "raillomer/lidar/correspondence.h"
 #include "raillomer/lidar/deskew.h"
 #include "raillomer/lidar/features.h"
@@ -136,6 +137,7 @@ RegistrationCheckReport checkRegistrationAtTruth(const sim::Scenario& scenario, 
 
   lidar::LocalMap map(config.map.local_map);
   lidar::FeatureWorkspace workspace;
+  ThreadPool pool(config.lidar.threads);  // the front end's passes, as in the pipeline (same result)
   RegistrationCheckReport report;
   report.scenario = scenario.name;
   std::vector<FrameRecord> records;
@@ -164,8 +166,9 @@ RegistrationCheckReport checkRegistrationAtTruth(const sim::Scenario& scenario, 
       body.push_back({t + lidar_offset_s, st.omega_b, st.q_w_b.conjugate() * st.v_w});
     }
     const lidar::MotionModel model(body, frame->t, frame->t + frame->duration_s, T_b_l, config.lidar.deskew);
-    const lidar::PreprocessedFrame deskewed = lidar::deskew(lidar::preprocess(*frame, config.lidar.preprocess), model);
-    const lidar::FeatureSet fs = lidar::extractFeatures(deskewed, config.lidar.features, &workspace);
+    const lidar::PreprocessedFrame deskewed =
+        lidar::deskew(lidar::preprocess(*frame, config.lidar.preprocess), model, &pool);
+    const lidar::FeatureSet fs = lidar::extractFeatures(deskewed, config.lidar.features, &workspace, &pool);
     std::vector<Eigen::Vector3d> edges_l, planes_l;
     edges_l.reserve(fs.edges_l.size());
     planes_l.reserve(fs.planes_l.size());
@@ -178,13 +181,13 @@ RegistrationCheckReport checkRegistrationAtTruth(const sim::Scenario& scenario, 
       r.t = t_end;
       r.plane_features = static_cast<double>(planes_l.size());
       const lidar::Correspondences at_truth =
-          lidar::findCorrespondences(map, edges_l, planes_l, T_true, T_b_l, correspondence);
+          lidar::findCorrespondences(map, edges_l, planes_l, T_true, T_b_l, correspondence, nullptr, &pool);
       r.matched_planes = static_cast<double>(at_truth.planes.size());
       r.matched_edges = static_cast<double>(at_truth.edges.size());
       r.too_far = at_truth.stats.plane_rejected[static_cast<int>(lidar::FitStatus::TooFar)];
       r.grazing = at_truth.stats.plane_grazing;
       const lidar::RegistrationResult reg =
-          lidar::registerScanToMap(map, edges_l, planes_l, T_true, T_b_l, registration);
+          lidar::registerScanToMap(map, edges_l, planes_l, T_true, T_b_l, registration, nullptr, nullptr, &pool);
       r.ok = reg.ok;
       if (reg.ok) {
         const Eigen::Matrix3d R = T_true.rotation();
