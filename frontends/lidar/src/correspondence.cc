@@ -317,7 +317,6 @@ Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen
   std::vector<CorrespondenceSearch::Stats> tally(pieces);
   parallelFor(pool, n_queries, pieces, [&](std::size_t lo, std::size_t hi, std::size_t piece) {
     CorrespondenceSearch::Stats local;  // on this thread's stack: no cache line shared with another piece
-    CorrespondenceSearch::Stats* counts = &local;
     MapNeighbor nb[LocalMap::kMaxNeighbors];
     for (std::size_t q = lo; q < hi; ++q) {
       const bool edge = q < n_edges;
@@ -325,10 +324,10 @@ Correspondences findCorrespondences(const LocalMap& map, const std::vector<Eigen
       const FeatureKind kind = edge ? FeatureKind::Edge : FeatureKind::Plane;
       const Eigen::Vector3d& p_l = edge ? edges_l[qi] : planes_l[qi];
       const Eigen::Vector3d q_w = T_w_l * p_l;
-      const int n = search ? search->kNearest(map, kind, qi, q_w, k, nb, counts) : map.kNearest(kind, q_w, k, nb);
+      const int n = search ? search->kNearest(map, kind, qi, q_w, k, nb, &local) : map.kNearest(kind, q_w, k, nb);
       FitStatus status = neighbourStatus(nb, n, edge ? 2 : 3, config);
       if (status == FitStatus::Ok) {
-        const Scatter sc = search ? search->scatter(kind, qi, nb, n, counts) : scatterOf(nb, n);
+        const Scatter sc = search ? search->scatter(kind, qi, nb, n, &local) : scatterOf(nb, n);
         if (edge) {
           const LineFit fit = lineFromScatter(nb, n, sc, config);
           status = fit.status;

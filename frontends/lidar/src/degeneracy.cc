@@ -158,15 +158,4 @@ std::optional<Eigen::MatrixXd> marginalRowsW(const Matrix6d& H, const Eigen::Mat
   return J;
 }
 
-std::optional<Eigen::Matrix<double, 4, 6>> translationYawRows(const Matrix6d& H, const Eigen::Matrix3d& R_w_b,
-                                                              double share) {
-  if (!H.allFinite() || !R_w_b.allFinite() || !(share > 0.0) || !std::isfinite(share))
-    throw std::invalid_argument("translationYawRows: H, R_w_b and share must be finite, share > 0");
-  const auto J = marginalRowsW(H, R_w_b, {true, true, true, false, false, true}, share);
-  if (!J) return std::nullopt;
-  Eigen::Matrix<double, 4, 6> J4 = Eigen::Matrix<double, 4, 6>::Zero();  // zero rows where the marginal is rank-deficient
-  J4.topRows(J->rows()) = *J;
-  return J4;
-}
-
 }  // namespace raillomer::lidar

@@ -199,8 +199,8 @@ TEST_CASE("rotation length scale changes the units, not the degenerate direction
   CHECK_THROWS_AS(cfg.validate(), ConfigError);
 }
 
-// lidar::translationYawRows (lidar.tilt_information_fraction of OLIS): the rows hold nothing
-// about the tilt, and at every translation and yaw their information is share times the least
+// lidar::marginalRowsW over the tilt (lidar.tilt_information_fraction of OLIS: translation and
+// yaw kept): the rows hold nothing about the tilt, and at every translation and yaw their information is share times the least
 // the scan's information gives over all tilts.
 TEST_CASE("translation and yaw rows give the information marginalised over the tilt", "[lidar][degeneracy]") {
   const std::vector<PlaneObs> obs = planeObservations(lt::boxRoom());
@@ -213,8 +213,10 @@ TEST_CASE("translation and yaw rows give the information marginalised over the t
   for (const PlaneObs& o : obs) info.addPlanePoint(R * o.n, R, o.p, 1.0 / (0.05 * 0.05));
   const Matrix6d& H = info.matrix();
   const double share = 0.75;
-  const auto J = translationYawRows(H, R, share);
+  const std::array<bool, 6> translation_yaw{true, true, true, false, false, true};
+  const auto J = marginalRowsW(H, R, translation_yaw, share);
   REQUIRE(J.has_value());
+  CHECK(J->rows() == 4);  // the box room holds all four
   const Matrix6d P = J->transpose() * *J;
   auto quad = [](const Matrix6d& M, const Vector6d& x) { return x.dot(M * x); };
   // x = [dp, R^T (a, b, c)]: (a, b) the tilt, c the yaw, all as rotations about W's axes.
@@ -250,8 +252,8 @@ TEST_CASE("translation and yaw rows give the information marginalised over the t
     CHECK(quad(P, x0) <= share * quad(H, x0) * (1.0 + 1e-9));
   }
   // Nothing to give back: no information at all.
-  CHECK_FALSE(translationYawRows(Matrix6d::Zero(), R, 0.5).has_value());
-  CHECK_THROWS_AS(translationYawRows(H, R, 0.0), std::invalid_argument);
+  CHECK_FALSE(marginalRowsW(Matrix6d::Zero(), R, translation_yaw, 0.5).has_value());
+  CHECK_THROWS_AS(marginalRowsW(H, R, translation_yaw, 0.0), std::invalid_argument);
 }
 
 // lidar::marginalRowsW: the rows hold nothing about the marginalised coordinates of the W tangent

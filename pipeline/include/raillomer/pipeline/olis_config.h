@@ -127,7 +127,7 @@ struct OlisLidarConfig {
   // Share of the window's LiDAR information kept about the tilt (rotations about W's horizontal
   // axes), in (0, 1]; 1 = off. With f < 1 the frame's edge/plane factors carry f of their
   // information (variances / f) and a linear prior on X(k) at the registered pose gives the other
-  // 1 - f back along translation and yaw, marginalised over the tilt (lidar::translationYawRows),
+  // 1 - f back along translation and yaw, marginalised over the tilt (lidar::marginalRowsW),
   // so the LiDAR claims less about roll and pitch and the IMU carries more of the tilt from frame
   // to frame. Why: a scan's registration turns the tilt by ~0.1 deg from frame to frame (as much
   // as its information claims: `raillomer check-registration`), 25 times what the gyro allows

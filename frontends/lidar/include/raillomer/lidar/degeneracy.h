@@ -94,16 +94,6 @@ DegeneracyReport analyzeDegeneracy(const Matrix6d& information, const Degeneracy
 std::optional<Eigen::MatrixXd> marginalRowsW(const Matrix6d& H, const Eigen::Matrix3d& R_w_b,
                                              const std::array<bool, 6>& keep_w, double share);
 
-// Rows J (4 x 6, pose tangent [dp, dtheta] at a pose with rotation R_w_b) of a linear prior
-// whose information J^T J is `share` times what H says about translation and yaw whatever the
-// tilt: in the tangent x_w = [dp, R_w_b dtheta] (rotation vector in W), H_w marginalised over
-// the rotations about W's x and y (Schur complement), on [dp, rotation about W's z]. So the prior
-// says nothing about roll and pitch (J is zero along them), and at each translation and yaw its
-// quadratic form is share times the smallest H gives over the tilt (marginalRowsW; zero rows at
-// the end where the marginal is rank-deficient). std::nullopt when the marginal holds nothing.
-std::optional<Eigen::Matrix<double, 4, 6>> translationYawRows(const Matrix6d& H, const Eigen::Matrix3d& R_w_b,
-                                                              double share);
-
 // Accumulates H = sum J^T J of the 6-DoF pose block.
 class PoseInformation {
  public:
