@@ -86,6 +86,8 @@ void registerAll(FactorRegistry& registry) {
   registry.add(family("lidar_plane", 1, "LiDAR point-to-plane signed distance (paper eq. 11, 12), m"));
   registry.add(family("rail_plane", 3, "rail-track plane between scans k and k+1 (paper eq. 13-15), minimal "
                                        "[2 normal angles (rad), distance (m)]"));
+  registry.add(family("heading", 1, "heading of a body axis against a reference, wrap(atan2(d_y, d_x) - psi_ref) with "
+                                    "d = R_w_b a_b (rad); OLIS's straight-track constraint (not in the paper)"));
   registry.add(family("visual_point", 2, "point reprojection with inverse depth anchored in the first observing "
                                          "keyframe, normalized image plane (paper eq. 4, r_M)"));
   registry.add(family("depth_prior", 1, "inverse-depth prior from LiDAR depth association (paper Sec. IV-C), 1/m"));

@@ -591,10 +591,10 @@ TEST_CASE("accessors refuse what was not configured instead of defaulting", "[gr
 TEST_CASE("registry rejects duplicate and malformed families", "[graph][config]") {
   FactorRegistry reg;
   raillomer::factors::registerAll(reg);
-  // Every residual of the paper, by name, with its residual dimension.
+  // Every residual of the paper (and OLIS's straight-track heading), by name, with its residual dimension.
   const std::map<std::string, int> expected = {
       {"between_pose", 6},    {"depth_prior", 1},        {"gnss_position", 3},
-      {"gnss_preintegrated", 3}, {"imu_odom_preintegration", 19}, {"imu_preintegration", 15},
+      {"gnss_preintegrated", 3}, {"heading", 1}, {"imu_odom_preintegration", 19}, {"imu_preintegration", 15},
       {"lidar_depth", 1},     {"lidar_edge", 2},         {"lidar_plane", 1},        {"rail_plane", 3},
       {"vanishing_point", 2}, {"visual_line", 2},        {"visual_point", 2}};
   std::vector<std::string> names;
@@ -615,7 +615,7 @@ TEST_CASE("registry rejects duplicate and malformed families", "[graph][config]"
     CHECK(contains(e.what(), "already registered"));
     CHECK(contains(e.what(), "'gnss_position'"));
   }
-  CHECK(reg.size() == 13);  // the failed add changed nothing
+  CHECK(reg.size() == expected.size());  // the failed add changed nothing
 
   FactorFamily bad;
   bad.name = "no_rows";
@@ -630,7 +630,7 @@ TEST_CASE("registry rejects duplicate and malformed families", "[graph][config]"
   FactorFamily inverted = scalarTestFamily();
   inverted.params[0].min = 2.0;  // min > max
   CHECK_THROWS_AS(reg.add(inverted), std::invalid_argument);
-  CHECK(reg.size() == 13);
+  CHECK(reg.size() == expected.size());
 }
 
 TEST_CASE("families whose noise comes from the measurement refuse a noise entry", "[graph][config]") {

@@ -1,0 +1,191 @@
+// Tests of the heading factor (factors/heading.h): generic Jacobian check, zero residual on exact
+// data, the angle wrap, invariance to roll about the axis, and a small solve in which the heading
+// factors fix the one rotation the position fixes leave free.
+#include <cmath>
+#include <memory>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include "raillomer/factors/between_pose.h"
+#include "raillomer/factors/gnss_position.h"
+#include "raillomer/factors/heading.h"
+#include "raillomer/graph/factor_graph.h"
+#include "raillomer/graph/jacobian_checker.h"
+#include "raillomer/graph/so3.h"
+#include "raillomer/graph/values.h"
+#include "raillomer_catch.h"  // last: see tests/support/raillomer_catch.h
+
+namespace {
+
+using namespace raillomer;
+
+Eigen::Isometry3d randomPose(std::mt19937_64& rng, double pos_sigma_m, double rot_sigma_rad) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = pos_sigma_m * Eigen::Vector3d(n(rng), n(rng), n(rng));
+  T.linear() = so3::exp<double>(rot_sigma_rad * Eigen::Vector3d(n(rng), n(rng), n(rng)));
+  return T;
+}
+
+double rotationError(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return so3::log<double>(Eigen::Matrix3d(a.linear().transpose() * b.linear())).norm();
+}
+
+// The forward axis of the odometer frames the rigs use (x of B, and a mounting turned by 90 deg
+// and tilted), and an arbitrary non-unit one.
+const std::vector<Eigen::Vector3d> kAxes{Eigen::Vector3d::UnitX(), Eigen::Vector3d(0.0, -1.0, 0.05),
+                                         Eigen::Vector3d(2.0, 1.0, -0.5)};
+constexpr double kSigma = 0.002;  // rad: the straight-track sigma OLIS ships
+
+double residualAt(const factors::HeadingFactor& f, const Eigen::Isometry3d& T) {
+  const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T);
+  const double* params[] = {x.data()};
+  double r = NAN;
+  REQUIRE(f.evaluate(params, &r, nullptr));
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("heading Jacobians pass the generic checker at small and large rotations", "[factors][heading]") {
+  std::mt19937_64 rng(901);
+  for (const Eigen::Vector3d& axis : kAxes) {
+    for (double rot_sigma : {0.05, 0.5}) {
+      // Base attitudes anywhere but with the axis well away from vertical (|d_xy| > 0.5), and
+      // the reference 0.3 rad from the base heading: the residual stays away from the wrap at
+      // +-pi at every sampled point (0.3 + 3 x 0.5 rad < pi), where it is not differentiable.
+      Eigen::Isometry3d base;
+      do {
+        base = randomPose(rng, 100.0, 2.0);
+      } while ((base.linear() * axis.normalized()).head<2>().norm() < 0.5);
+      const double ref = factors::headingOf(base.linear(), axis) + 0.3;
+      factors::HeadingFactor f(X(2), axis, ref, NoiseModel::isotropic(1, kSigma));
+      const JacobianCheckReport report =
+          checkJacobiansAtRandomPoints(f, {Eigen::VectorXd(poseToAmbient(base))}, {rot_sigma}, 100, 902);
+      INFO("axis " << axis.transpose() << " sigma " << rot_sigma << "\n" << report.summary());
+      // Default tolerances (abs 1e-6, rel 1e-5; jacobian_checker.h): atan2 of a unit vector
+      // whose horizontal part is >= ~0.1 at the sampled points has curvature <= ~1e2, so
+      // central differences are good to ~1e-8.
+      REQUIRE(report.ok);
+      REQUIRE(report.points == 100);
+      REQUIRE(report.blocks.size() == 1);
+      REQUIRE(report.blocks[0].key == X(2));
+    }
+  }
+}
+
+TEST_CASE("heading residual is zero on exact data, the offset otherwise, and wraps", "[factors][heading]") {
+  std::mt19937_64 rng(903);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  for (int i = 0; i < 100; ++i) {
+    const Eigen::Vector3d& axis = kAxes[i % kAxes.size()];
+    const Eigen::Isometry3d T = randomPose(rng, 1000.0, 2.0);
+    if ((T.linear() * axis.normalized()).head<2>().norm() < 0.1) continue;
+    const double psi = factors::headingOf(T.linear(), axis);
+    factors::HeadingFactor exact(X(0), axis, psi, NoiseModel::isotropic(1, kSigma));
+    // atan2 of the same numbers: exact to round-off.
+    REQUIRE(std::abs(residualAt(exact, T)) < 1e-12);
+    // The same reference given 2 pi k away: the same residual (wrap).
+    factors::HeadingFactor turned(X(0), axis, psi + 4.0 * M_PI, NoiseModel::isotropic(1, kSigma));
+    REQUIRE(std::abs(residualAt(turned, T)) < 1e-12);
+    // A reference off by e gives r = -e; whitened r / sigma.
+    const double e = u(rng);
+    factors::HeadingFactor off(X(0), axis, psi + e, NoiseModel::isotropic(1, kSigma));
+    REQUIRE(std::abs(residualAt(off, T) + e) < 1e-12);
+    const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T);
+    const double* params[] = {x.data()};
+    double rw = NAN;
+    REQUIRE(off.evaluateWhitened(params, &rw, nullptr));
+    REQUIRE(std::abs(rw + e / kSigma) < 1e-9);
+    // Turning the body about W's z by a changes the heading by a, wrapped into (-pi, pi].
+    const double a = 3.0;
+    Eigen::Isometry3d Tz = T;
+    Tz.linear() = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix() * T.linear();
+    const double r = residualAt(exact, Tz);
+    REQUIRE(std::abs(r - a) < 1e-9);
+    Tz.linear() = Eigen::AngleAxisd(-a, Eigen::Vector3d::UnitZ()).toRotationMatrix() * T.linear();
+    REQUIRE(std::abs(residualAt(exact, Tz) + a) < 1e-9);
+    // Roll about the axis itself leaves the heading unchanged.
+    Eigen::Isometry3d Tr = T;
+    Tr.linear() = T.linear() * Eigen::AngleAxisd(0.7, axis.normalized()).toRotationMatrix();
+    REQUIRE(std::abs(residualAt(exact, Tr)) < 1e-9);
+  }
+  // The wrap itself: x - y lands in (-pi, pi].
+  REQUIRE(factors::angleDifference(M_PI, -M_PI) == 0.0);
+  REQUIRE(std::abs(factors::angleDifference(3.0, -3.0) - (6.0 - 2.0 * M_PI)) < 1e-15);
+  REQUIRE(factors::angleDifference(-M_PI, 0.0) == M_PI);
+}
+
+TEST_CASE("heading factor rejects bad input and a vertical axis", "[factors][heading]") {
+  REQUIRE_THROWS_AS(factors::HeadingFactor(X(0), Eigen::Vector3d::Zero(), 0.0, NoiseModel::isotropic(1, kSigma)),
+                    std::invalid_argument);
+  REQUIRE_THROWS_AS(factors::HeadingFactor(X(0), Eigen::Vector3d(NAN, 0.0, 0.0), 0.0, NoiseModel::isotropic(1, kSigma)),
+                    std::invalid_argument);
+  REQUIRE_THROWS_AS(factors::HeadingFactor(X(0), Eigen::Vector3d::UnitX(), INFINITY, NoiseModel::isotropic(1, kSigma)),
+                    std::invalid_argument);
+  // The body axis z of B points up at the identity: no heading, evaluate() says so.
+  factors::HeadingFactor up(X(0), Eigen::Vector3d::UnitZ(), 0.0, NoiseModel::isotropic(1, kSigma));
+  const Eigen::Matrix<double, 7, 1> x = poseToAmbient(Eigen::Isometry3d::Identity());
+  const double* params[] = {x.data()};
+  double r = 0.0;
+  REQUIRE_FALSE(up.evaluate(params, &r, nullptr));
+}
+
+TEST_CASE("heading factors fix the rotation that two position fixes leave free: solve recovers the truth",
+          "[factors][heading]") {
+  // Five poses along a curve (0.2 rad of yaw per step), exact between factors, GNSS-like fixes
+  // of pose 0 and pose 4 only. The fixes leave the rotation of the whole chain about the chord
+  // p0-p4 free; the forward axes are not along the chord, so the heading factors fix it.
+  std::mt19937_64 rng(904);
+  const Eigen::Vector3d axis = kAxes[0];
+  std::vector<Eigen::Isometry3d> truth;
+  Eigen::Isometry3d cur = randomPose(rng, 10.0, 0.05);
+  for (int i = 0; i < 5; ++i) {
+    truth.push_back(cur);
+    Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
+    step.translation() = Eigen::Vector3d(8.0, 0.0, 0.1);
+    step.linear() = so3::exp<double>(Eigen::Vector3d(0.0, 0.0, 0.2));
+    cur = cur * step;
+  }
+  auto solve = [&](bool with_heading, Values* v) {
+    FactorGraph g;
+    for (int i = 0; i < 5; ++i) {
+      if (i == 0 || i == 4)
+        g.add(std::make_shared<factors::GnssPositionFactor>(X(i), truth[i].translation(), Eigen::Vector3d::Zero(),
+                                                            NoiseModel::isotropic(3, 0.02)));
+      if (with_heading)
+        g.add(std::make_shared<factors::HeadingFactor>(X(i), axis, factors::headingOf(truth[i].linear(), axis),
+                                                       NoiseModel::isotropic(1, kSigma)));
+      if (i > 0)
+        g.add(std::make_shared<factors::BetweenPoseFactor>(X(i - 1), X(i), truth[i - 1].inverse() * truth[i],
+                                                           NoiseModel::isotropic(6, 0.05)));
+      // Start ~0.2 m and ~0.1 rad (6 deg) off.
+      v->insertPose(X(i), truth[i] * randomPose(rng, 0.1, 0.05));
+    }
+    SolverOptions o;
+    o.linear_solver = LinearSolver::DenseQR;
+    o.max_iterations = 50;
+    o.function_tolerance = 1e-14;
+    o.gradient_tolerance = 1e-14;
+    o.parameter_tolerance = 1e-12;
+    return g.solve(*v, o);
+  };
+  Values v;
+  const SolveSummary s = solve(true, &v);
+  INFO(s.report);
+  REQUIRE(s.usable);
+  for (int i = 0; i < 5; ++i) {
+    INFO("pose " << i);
+    // Exact measurements: the optimum is the truth; the converged solve reaches it to ~1e-9.
+    REQUIRE((v.pose(X(i)).translation() - truth[i].translation()).norm() < 1e-6);  // m
+    REQUIRE(rotationError(v.pose(X(i)), truth[i]) < 1e-6);                        // rad
+  }
+  // Without them the free rotation about the chord keeps the start's error: the heading factors
+  // are what fixes it (the LM damping keeps the step finite, so the solve still ends).
+  Values w;
+  solve(false, &w);
+  double worst = 0.0;
+  for (int i = 0; i < 5; ++i) worst = std::max(worst, rotationError(w.pose(X(i)), truth[i]));
+  REQUIRE(worst > 1e-3);
+}
