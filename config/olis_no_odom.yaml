@@ -168,6 +168,21 @@ lidar:
     min_eigenvalue: 0            # absolute test off
     rotation_length_scale_m: 10  # rotation rows compared at a 10 m lever (typical feature range)
 
+straight_track:                  # heading constraint along straights (pipeline/straight_track.h; not in the paper)
+  enabled: false                 # true: each state on a recognised straight gets a HeadingFactor at the entry
+                                 # heading. Off: sim-hq-long 0.160 -> 0.119 %, sim-ch-long 0.159 -> 0.273 %
+                                 # (RESULTS, "The straight-track heading constraint")
+  window_m: 100                  # the gyro's heading spans <= max_span_rad over the last 100 m to enter / stay:
+  max_span_rad: 0.002            # R = 7000 m turns 14 mrad per 100 m, a straight 1.2 mrad (noise + 18 deg/h
+                                 # at 11 m/s); the true heading is <= 2 mrad off when a transition ends it
+  short_window_m: 30             # and changes <= max_short_change_rad over the last 30 m
+  max_short_change_rad: 0.0015
+  min_speed_mps: 3.0             # no factor below (a stop keeps the straight)
+  max_bias_change_radps: 1.0e-4  # ~20 deg/h: leave when the yaw bias moved more since the entry
+  sigma_rad: 0.002               # yaw of the car body on a straight: lateral irregularity 0.8 mm rms over
+                                 # 10-120 m (<= 0.5 mrad) and sway, with margin
+  huber_scale: 3.0               # whitened residual beyond 3 sigma is down-weighted
+
 rail:
   sigma_scale: 2.0               # x the detection's suggested sigma (suspension roll, irregularities)
   huber_scale: 3.0               # whitened residual beyond 3 sigma is down-weighted

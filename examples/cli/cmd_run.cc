@@ -85,7 +85,7 @@ void writeScansCsv(const std::string& path, const std::vector<raillomer::pipelin
   std::ofstream out(path);
   if (!out) throw raillomer::io::DataError(path, 0, "cannot create the file");
   out << "#timestamp [ns],registration,edge_features,plane_features,matched_edges,matched_planes,"
-         "planes_too_far,planes_grazing,correction_m,correction_deg,correction_x_b,correction_y_b,correction_z_b,sigma_x_b,sigma_y_b,sigma_z_b,nu_1,nu_2,nu_3,nu_4,nu_5,nu_6,degenerate_directions,rail_found,weight_x_b,weight_y_b,weight_z_b,matched_rails,grazing_fallback\n";
+         "planes_too_far,planes_grazing,correction_m,correction_deg,correction_x_b,correction_y_b,correction_z_b,sigma_x_b,sigma_y_b,sigma_z_b,nu_1,nu_2,nu_3,nu_4,nu_5,nu_6,degenerate_directions,rail_found,weight_x_b,weight_y_b,weight_z_b,matched_rails,grazing_fallback,on_straight\n";
   for (const auto& r : scans) {
     out << std::llround(r.t * 1e9) << ',' << raillomer::pipeline::registrationName(r.registration) << ','
         << r.edge_features << ',' << r.plane_features << ',' << r.matched_edges << ',' << r.matched_planes << ','
@@ -96,7 +96,8 @@ void writeScansCsv(const std::string& path, const std::vector<raillomer::pipelin
     for (int i = 0; i < 6; ++i) out << ',' << raillomer::io::formatDouble(r.relative_eigenvalues(i));
     out << ',' << r.degenerate_directions << ',' << (r.rail_found ? 1 : 0);
     for (int i = 0; i < 3; ++i) out << ',' << raillomer::io::formatDouble(r.lidar_weight_b(i));
-    out << ',' << r.matched_rail_points << ',' << (r.grazing_fallback ? 1 : 0) << '\n';
+    out << ',' << r.matched_rail_points << ',' << (r.grazing_fallback ? 1 : 0) << ',' << (r.on_straight ? 1 : 0)
+        << '\n';
   }
   if (!out) throw raillomer::io::DataError(path, 0, "write failed");
 }
@@ -316,6 +317,14 @@ int runRun(int argc, char** argv) {
                   100.0 * st.rail_found / n, st.rail_factors, raillomer::pipeline::OlisRailConfig::railPointsName(config.rail.rail_points), st.rail_edge_points / n, st.rail_edge_factors / n,
                   st.failed_solves, st.slip_episodes, st.slip_frames);
     summary << buf;
+    if (config.straight_track.enabled) {
+      std::snprintf(buf, sizeof buf,
+                    "  straight track: %zu straights, heading factors on %zu/%zu states (%.1f %%); ended by the span "
+                    "test %zu, the short-change test %zu, the bias guard %zu\n",
+                    st.straights, st.heading_factors, st.states, 100.0 * st.heading_factors / n,
+                    st.straight_exits_span, st.straight_exits_short, st.straight_exits_bias);
+      summary << buf;
+    }
     if (!olis.states().empty()) {
       const auto& last = olis.states().back();
       std::snprintf(buf, sizeof buf,

@@ -21,6 +21,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "nav_state_blocks.h"
+#include "raillomer/factors/heading.h"
 #include "raillomer/factors/imu_odom_factor.h"
 #include "raillomer/factors/preintegrated_imu_odom.h"
 #include "raillomer/factors/rail_plane.h"
@@ -169,6 +170,8 @@ struct Olis::Impl {
   factors::ImuOdomParams params;
   factors::ImuOdomParams params_slip;  // params with the forward speed all but dropped
   std::optional<WheelSlipDetector> slip_detector;
+  std::optional<StraightTrackDetector> straight_detector;
+  Eigen::Vector3d forward_b = Eigen::Vector3d::UnitX();  // the track's forward axis in B: R_b_o e_x
   lidar::FeatureWorkspace feature_workspace;  // scratch of extractFeatures, reused every frame
   ThreadPool pool;                            // lidar.threads: the front end's passes and the rail job
   Eigen::Isometry3d T_b_l, T_b_o;
@@ -245,6 +248,8 @@ Olis::Impl::Impl(const OlisConfig& c, const OlisRig& r)
   params_slip = params;
   params_slip.odom_speed_noise_density = std::max(params.odom_speed_noise_density, c.slip_speed_noise_density);
   if (odo && c.wheel_slip.enabled) slip_detector.emplace(c.wheel_slip);
+  forward_b = cal.T_b_o.rotation() * Eigen::Vector3d::UnitX();
+  if (c.straight_track.enabled) straight_detector.emplace(c.straight_track);
 
   SlidingWindowOptions wopts;
   wopts.max_keyframes = c.window_states;
@@ -968,6 +973,32 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
   }
   prev_rail_valid = lr.has_rail;
   prev_rail = lr.rail;
+  if (straight_detector) {
+    // The gyro's heading increment over this frame (the prediction's rotation against state
+    // i's, current bias) and the predicted distance: the detector judges straightness from the
+    // IMU alone, never from the LiDAR registration this constraint corrects.
+    const double psi_pred = factors::headingOf(T_pred.rotation(), forward_b);
+    const double dpsi = factors::angleDifference(psi_pred, factors::headingOf(R_i, forward_b));
+    const double ds = (T_pred.translation() - ei.T_w_b.translation()).norm();
+    const bool was_on = straight_detector->onStraight();
+    const auto ref = straight_detector->update(ds, dpsi, v_pred.norm(), psi_pred, (R_i * ei.gyro_bias).z());
+    if (ref) {
+      window->addFactor(std::make_shared<factors::HeadingFactor>(
+          X(k), forward_b, *ref, NoiseModel::isotropic(1, config.straight_track.sigma_rad),
+          RobustKernel::huber(config.straight_track.huber_scale)));
+      ++stats.heading_factors;
+      scan.on_straight = true;
+    }
+    if (!was_on && straight_detector->onStraight()) ++stats.straights;
+    if (was_on && !straight_detector->onStraight()) {
+      switch (straight_detector->lastExit()) {
+        case StraightTrackDetector::Exit::kSpan: ++stats.straight_exits_span; break;
+        case StraightTrackDetector::Exit::kShortChange: ++stats.straight_exits_short; break;
+        case StraightTrackDetector::Exit::kBias: ++stats.straight_exits_bias; break;
+        case StraightTrackDetector::Exit::kNone: break;
+      }
+    }
+  }
   last_id = k;
   ++stats.states;
 

@@ -330,6 +330,23 @@ OlisConfig loadOlisConfig(const std::string& path) {
     }
   }
   {
+    YamlSection s = root.section("straight_track");
+    StraightTrackConfig& st = c.straight_track;
+    st.enabled = s.boolean("enabled");
+    st.window_m = s.positive("window_m", "m");
+    st.max_span_rad = s.positive("max_span_rad", "rad");
+    st.short_window_m = s.positive("short_window_m", "m");
+    st.max_short_change_rad = s.positive("max_short_change_rad", "rad");
+    st.min_speed_mps = s.nonNegative("min_speed_mps", "m/s");
+    st.max_bias_change_radps = s.positive("max_bias_change_radps", "rad/s");
+    st.sigma_rad = s.positive("sigma_rad", "rad");
+    st.huber_scale = s.positive("huber_scale", "whitened residual");
+    if (st.short_window_m > st.window_m)
+      throw ConfigError(path, yaml::lineOf(s.child("short_window_m")), "straight_track.short_window_m", "at most window_m",
+                        std::to_string(st.short_window_m));
+    s.finish();
+  }
+  {
     YamlSection s = root.section("rail");
     readRailExtractor(s.section("extractor"), &c.rail.extractor);
     c.rail.sigma_scale = s.number("sigma_scale", "a number >= 1", 1.0);

@@ -102,6 +102,17 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
     CHECK_FALSE(c->lidar.verticalFractionApplies(Eigen::Vector3d(20.0, 0.0, 0.0)));
     CHECK(c->lidar.grazing_fallback_incidence_deg == 4.0);
     CHECK(c->lidar.threads == 2);  // this machine's 2 cores
+    // The straight-track heading constraint ships off, with the thresholds straight_track.h
+    // derives.
+    CHECK_FALSE(c->straight_track.enabled);
+    CHECK(c->straight_track.window_m == 100.0);
+    CHECK(c->straight_track.max_span_rad == 0.002);
+    CHECK(c->straight_track.short_window_m == 30.0);
+    CHECK(c->straight_track.max_short_change_rad == 0.0015);
+    CHECK(c->straight_track.min_speed_mps == 3.0);
+    CHECK(c->straight_track.max_bias_change_radps == 1e-4);
+    CHECK(c->straight_track.sigma_rad == 0.002);
+    CHECK(c->straight_track.huber_scale == 3.0);
   }
   CHECK(full.rail.track_mountings.count("sim-hq-longitudinal") == 1);
   CHECK(full.rail.track_mountings.count("sim-ch-lateral") == 1);
@@ -178,6 +189,19 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
                 "olis_vertical_when", "lidar.vertical_information_when");
     errorOfEdit(base, "  receding_min_speed_mps: 0.2 ", "  receding_min_speed_mps: 0 ", "olis_receding_speed",
                 "lidar.receding_min_speed_mps");
+  }
+  SECTION("straight-track settings: missing, out of range, a short window longer than the window") {
+    const std::string text = replaced(base, "  max_short_change_rad: 0.0015\n", "");
+    const ConfigError missing = loadError(writeTemp("olis_straight_missing", text));
+    CHECK(missing.key() == "straight_track.max_short_change_rad");
+    CHECK(missing.line() == lineOf(text, "  enabled: false                 # true: each state"));
+    errorOfEdit(base, "  sigma_rad: 0.002 ", "  sigma_rad: 0 ", "olis_straight_sigma", "straight_track.sigma_rad");
+    errorOfEdit(base, "  window_m: 100 ", "  window_m: -100 ", "olis_straight_window", "straight_track.window_m");
+    errorOfEdit(base, "  min_speed_mps: 3.0 ", "  min_speed_mps: -1 ", "olis_straight_speed",
+                "straight_track.min_speed_mps");
+    const ConfigError e = errorOfEdit(base, "  short_window_m: 30 ", "  short_window_m: 150 ", "olis_straight_short",
+                                      "straight_track.short_window_m");
+    CHECK(e.found() == "150.000000");
   }
   SECTION("the vertical fraction applies always, or while receding, and never at 1") {
     OlisLidarConfig l;

@@ -505,3 +505,39 @@ TEST_CASE("the grazing fallback tries every failed registration again at the low
   // The bound of the short run's accuracy test (ATE RMSE below 0.1 m over ~25 m).
   CHECK(on.ate.translation_m.rmse < 0.1);
 }
+
+TEST_CASE("on a straight the heading constraint starts after window_m and holds each state at one reference",
+          "[pipeline][olis][straight]") {
+  // The whole of sim-test-straight (30 s: 2 s standing, to 30 km/h at 1 m/s^2, braking to a
+  // stop, 3 s standing; 108 m of straight track). The shipped 100 m window would leave nothing
+  // of it: 40 m here (and 15 m for the short change test).
+  const Recording rec = record("sim-test-straight", 1e9);
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  REQUIRE_FALSE(config.straight_track.enabled);  // shipped off
+  config.straight_track.enabled = true;
+  config.straight_track.window_m = 40.0;
+  config.straight_track.short_window_m = 15.0;
+  const RunResult on = run(config, rec);
+  config.straight_track.enabled = false;
+  const RunResult off = run(config, rec);
+  INFO("heading factors " << on.stats.heading_factors << " of " << on.stats.states << " states; ATE "
+                          << on.ate.translation_m.rmse << " / " << off.ate.translation_m.rmse << " m; rotation "
+                          << on.ate.rotation_deg.rmse << " / " << off.ate.rotation_deg.rmse << " deg");
+  // One straight, recognised once 40 m lie behind and kept until the speed falls below 3 m/s
+  // while braking: measured 84 states of 279. Nothing ends it: the line is straight and the bias
+  // estimate settles by then.
+  CHECK(on.stats.straights == 1);
+  CHECK(on.stats.heading_factors > 40);
+  CHECK(on.stats.heading_factors < on.stats.states / 2);
+  CHECK(on.stats.straight_exits_span + on.stats.straight_exits_short + on.stats.straight_exits_bias == 0);
+  std::size_t flagged = 0;
+  for (const auto& s : on.stats.scans) flagged += s.on_straight ? 1 : 0;
+  CHECK(flagged == on.stats.heading_factors);
+  // Off: no straight is looked for.
+  CHECK(off.stats.straights == 0);
+  CHECK(off.stats.heading_factors == 0);
+  // Both track the truth within the run test's 0.1 m (measured 0.041 and 0.043 m).
+  REQUIRE(on.ate.association.pairs.size() > 200);
+  CHECK(on.ate.translation_m.rmse < 0.1);
+  CHECK(off.ate.translation_m.rmse < 0.1);
+}

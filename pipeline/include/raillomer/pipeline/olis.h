@@ -123,6 +123,7 @@ struct OlisScanReport {
   Eigen::Matrix<double, 6, 1> relative_eigenvalues = Eigen::Matrix<double, 6, 1>::Zero();
   int degenerate_directions = 0;
   bool rail_found = false;
+  bool on_straight = false;  // the state got the straight-track HeadingFactor
   // The variance weight per axis of B in force after this frame: what its edge/plane factors
   // got, when it used them (lidar.consistency_weight; 1 when it is off or before the first
   // accepted frame). In kScalar mode the three are equal.
@@ -162,6 +163,10 @@ struct OlisStats {
   std::size_t failed_solves = 0;
   std::size_t slip_frames = 0;    // frames whose odometer speed was flagged (wheel_slip.h)
   std::size_t slip_episodes = 0;  // slip / slide episodes detected
+  // Straight-track heading constraint (straight_track.h): straights recognised, states given a
+  // HeadingFactor, and how the straights ended (span test, short change test, bias guard).
+  std::size_t straights = 0, heading_factors = 0;
+  std::size_t straight_exits_span = 0, straight_exits_short = 0, straight_exits_bias = 0;
   std::size_t input_points = 0, preprocessed_points = 0, edge_features = 0, plane_features = 0;
   // LiDAR point-slot rate the feature extraction uses: the calibration's lidar.slot_rate_hz when
   // it states one, else the configuration's lidar.features.slot_rate_hz.

@@ -21,6 +21,7 @@
 #include "raillomer/lidar/local_map.h"
 #include "raillomer/lidar/preprocess.h"
 #include "raillomer/lidar/registration.h"
+#include "raillomer/pipeline/straight_track.h"
 #include "raillomer/pipeline/wheel_slip.h"
 #include "raillomer/rail/rail_extractor.h"
 
@@ -229,6 +230,8 @@ struct OlisConfig {
   // speed carries almost nothing; the non-holonomic rows keep theirs) and the IMU-propagated
   // velocity for their deskew.
   WheelSlipConfig wheel_slip;
+  // Straight-track heading constraint (straight_track.h, factors/heading.h): off unless enabled.
+  StraightTrackConfig straight_track;
   // Where the non-holonomic constraints (no lateral, no vertical velocity) apply. A wheelset
   // runs along the track tangent at ITS position, but O is fixed to the car body, which is
   // tangent to the track only at its reference point between the bogies: in a curve of radius
