@@ -54,6 +54,10 @@ struct RegistrationCheckBand {
   double median_predicted_tilt_sigma_deg = 0.0;
   // Signed means: the rotation error about B's x (roll) and y (pitch) axes, and the W z error.
   double mean_roll_error_deg = 0.0, mean_pitch_error_deg = 0.0, mean_vertical_error_m = 0.0;
+  // Signed means: the rotation error about W's z (yaw, counter-clockwise +) and the horizontal
+  // position error across the track (the vehicle's left +). Together they show a registration
+  // that pivots about a point ahead (yaw and lateral error of one sign).
+  double mean_yaw_error_deg = 0.0, mean_lateral_error_m = 0.0;
 };
 
 struct RegistrationCheckReport {
