@@ -14,18 +14,16 @@
 #include "raillomer/graph/jacobian_checker.h"
 #include "raillomer/graph/so3.h"
 #include "raillomer/graph/values.h"
+#include "lidar_test_util.h"
 #include "raillomer_catch.h"  // last: see tests/support/raillomer_catch.h
 
 namespace {
 
 using namespace raillomer;
 
+// Position sigma first, as the other factor tests write it (lidar_test_util.h takes rotation first).
 Eigen::Isometry3d randomPose(std::mt19937_64& rng, double pos_sigma_m, double rot_sigma_rad) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.translation() = pos_sigma_m * Eigen::Vector3d(n(rng), n(rng), n(rng));
-  T.linear() = so3::exp<double>(rot_sigma_rad * Eigen::Vector3d(n(rng), n(rng), n(rng)));
-  return T;
+  return test::randomPose(rng, rot_sigma_rad, pos_sigma_m);
 }
 
 double rotationError(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {

@@ -56,6 +56,10 @@ TEST_CASE("registration at the true pose succeeds on every frame of the straight
   CHECK(std::abs(all.mean_roll_error_deg) < 0.5 * all.median_tilt_error_deg);
   CHECK(std::abs(all.mean_pitch_error_deg) < 0.5 * all.median_tilt_error_deg);
   CHECK(std::abs(all.mean_vertical_error_m) < 0.5 * all.median_translation_error_m);
+  // The same for the yaw and the lateral position (a pivot about a point ahead would show in both,
+  // of opposite signs, as on sim-ch-long's open country: RESULTS, straight-track section).
+  CHECK(std::abs(all.mean_yaw_error_deg) < 0.5 * all.median_yaw_error_deg);
+  CHECK(std::abs(all.mean_lateral_error_m) < 0.5 * all.median_translation_error_m);
   // The bands cover the run, in order, and add up to the total.
   REQUIRE(report.bands.size() == 3);
   int frames = 0;
