@@ -170,8 +170,8 @@ lidar:
 
 straight_track:                  # heading constraint along straights (pipeline/straight_track.h; not in the paper)
   enabled: false                 # true: each state on a recognised straight gets a HeadingFactor at the entry
-                                 # heading. Off: sim-hq-long 0.160 -> 0.119 %, sim-ch-long 0.159 -> 0.273 %
-                                 # (RESULTS, "The straight-track heading constraint")
+                                 # heading. Off, as on it takes sim-hq-long 0.160 -> 0.119 % but sim-hq-short 0.052 ->
+                                 # 0.072 % (RESULTS, "The straight-track heading constraint")
   window_m: 100                  # the gyro's heading spans <= max_span_rad over the last 100 m to enter / stay:
   max_span_rad: 0.002            # R = 7000 m turns 14 mrad per 100 m, a straight 1.2 mrad (noise + 18 deg/h
                                  # at 11 m/s); the true heading is <= 2 mrad off when a transition ends it
