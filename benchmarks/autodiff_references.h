@@ -14,12 +14,22 @@
 // tangent directions.
 //
 // Whitening is diagonal (1/sigma per row) on both sides, as with a NoiseModel::diagonal.
+#include <cmath>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <ceres/jet.h>
 
 #include "raillomer/graph/so3.h"
 
 namespace raillomer::reference {
+
+// The value part of a scalar or a ceres::Jet (for a branch that only picks a constant).
+inline double valueOf(double x) { return x; }
+template <typename T, int N>
+double valueOf(const ceres::Jet<T, N>& x) {
+  return valueOf(x.a);
+}
 
 // r = diag(1/sigma) (p_w_b + R_w_b p_b_ant - z_w), as factors::GnssPositionFactor.
 struct GnssPositionResidual {
@@ -33,6 +43,27 @@ struct GnssPositionResidual {
     const Eigen::Quaternion<T> q_w_b = Eigen::Map<const Eigen::Quaternion<T>>(pose + 3).normalized();
     const Eigen::Matrix<T, 3, 1> r = p_w_b + q_w_b * p_b_ant.cast<T>() - z_w.cast<T>();
     for (int k = 0; k < 3; ++k) residual[k] = r[k] * T(inv_sigma[k]);
+    return true;
+  }
+};
+
+// r = (1/sigma) wrap(atan2(d_y, d_x) - psi_ref), d = R_w_b a_b (a_b unit), as
+// factors::HeadingFactor. The wrap is a constant offset of 2 pi k where it applies, so it is
+// taken on the value only.
+struct HeadingResidual {
+  Eigen::Vector3d a_b;
+  double psi_ref;
+  double inv_sigma;
+
+  template <typename T>
+  bool operator()(const T* pose, T* residual) const {
+    const Eigen::Quaternion<T> q_w_b = Eigen::Map<const Eigen::Quaternion<T>>(pose + 3).normalized();
+    const Eigen::Matrix<T, 3, 1> d = q_w_b * a_b.cast<T>();
+    T r = atan2(d.y(), d.x()) - T(psi_ref);
+    const double v = valueOf(r);  // the value, to pick the 2 pi k offset
+    const double wrapped = std::remainder(v, 2.0 * M_PI);
+    r += T((wrapped <= -M_PI ? wrapped + 2.0 * M_PI : wrapped) - v);
+    residual[0] = r * T(inv_sigma);
     return true;
   }
 };

@@ -16,6 +16,7 @@
 #include "autodiff_references.h"
 #include "raillomer/factors/between_pose.h"
 #include "raillomer/factors/gnss_position.h"
+#include "raillomer/factors/heading.h"
 #include "raillomer/graph/ceres_adapter.h"
 #include "raillomer/graph/so3.h"
 #include "raillomer/graph/values.h"
@@ -83,6 +84,44 @@ BetweenCase makeBetween() {
   return c;
 }
 
+struct HeadingCase {
+  std::vector<Eigen::Matrix<double, 7, 1>> x;
+  std::vector<std::unique_ptr<ceres::CostFunction>> analytic, autodiff;
+};
+
+HeadingCase makeHeading() {
+  std::mt19937_64 rng(3);
+  HeadingCase c;
+  const Eigen::Vector3d axis(0.0, -1.0, 0.0);  // the lateral rig's forward axis (-y of B)
+  constexpr double kSigma = 0.002;
+  for (int i = 0; i < kPoints; ++i) {
+    const Eigen::Isometry3d T = randomPose(rng, 100.0, 0.3);
+    const double ref = factors::headingOf(T.linear(), axis) + 0.01;
+    c.x.push_back(poseToAmbient(T));
+    c.analytic.emplace_back(new FactorCostFunction(
+        std::make_shared<factors::HeadingFactor>(X(i), axis, ref, NoiseModel::isotropic(1, kSigma))));
+    c.autodiff.emplace_back(new ceres::AutoDiffCostFunction<reference::HeadingResidual, 1, 7>(
+        new reference::HeadingResidual{axis, ref, 1.0 / kSigma}));
+  }
+  return c;
+}
+
+void runHeading(benchmark::State& state, bool use_autodiff) {
+  const HeadingCase c = makeHeading();
+  double r[1];
+  double J[1 * 7];
+  double* jac[] = {J};
+  int k = 0;
+  for (auto _ : state) {
+    const double* params[] = {c.x[k].data()};
+    const ceres::CostFunction& f = use_autodiff ? *c.autodiff[k] : *c.analytic[k];
+    benchmark::DoNotOptimize(f.Evaluate(params, r, jac));
+    benchmark::ClobberMemory();
+    k = (k + 1) % kPoints;
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
 void runGnss(benchmark::State& state, bool use_autodiff) {
   const GnssCase c = makeGnss();
   double r[3];
@@ -119,11 +158,15 @@ void BM_GnssPosition_Analytic(benchmark::State& state) { runGnss(state, false); 
 void BM_GnssPosition_AutoDiff(benchmark::State& state) { runGnss(state, true); }
 void BM_BetweenPose_Analytic(benchmark::State& state) { runBetween(state, false); }
 void BM_BetweenPose_AutoDiff(benchmark::State& state) { runBetween(state, true); }
+void BM_Heading_Analytic(benchmark::State& state) { runHeading(state, false); }
+void BM_Heading_AutoDiff(benchmark::State& state) { runHeading(state, true); }
 
 BENCHMARK(BM_GnssPosition_Analytic);
 BENCHMARK(BM_GnssPosition_AutoDiff);
 BENCHMARK(BM_BetweenPose_Analytic);
 BENCHMARK(BM_BetweenPose_AutoDiff);
+BENCHMARK(BM_Heading_Analytic);
+BENCHMARK(BM_Heading_AutoDiff);
 
 }  // namespace
 

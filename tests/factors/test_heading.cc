@@ -7,9 +7,15 @@
 #include <stdexcept>
 #include <vector>
 
+// Ceres headers bring glog, whose CHECK() macro replaces Catch's CHECK (a failure would abort
+// instead of being reported): this file uses REQUIRE only.
+#include <ceres/autodiff_cost_function.h>
+
+#include "autodiff_references.h"
 #include "raillomer/factors/between_pose.h"
 #include "raillomer/factors/gnss_position.h"
 #include "raillomer/factors/heading.h"
+#include "raillomer/graph/ceres_adapter.h"
 #include "raillomer/graph/factor_graph.h"
 #include "raillomer/graph/jacobian_checker.h"
 #include "raillomer/graph/so3.h"
@@ -186,4 +192,33 @@ TEST_CASE("heading factors fix the rotation that two position fixes leave free: 
   double worst = 0.0;
   for (int i = 0; i < 5; ++i) worst = std::max(worst, rotationError(w.pose(X(i)), truth[i]));
   REQUIRE(worst > 1e-3);
+}
+
+TEST_CASE("heading analytic and AutoDiff reference agree on residual and ambient Jacobian", "[factors][heading]") {
+  // The pair bench_graph_factors times. References on both sides of the wrap at +-pi included.
+  std::mt19937_64 rng(905);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  for (int i = 0; i < 100; ++i) {
+    const Eigen::Vector3d& axis = kAxes[i % kAxes.size()];
+    const Eigen::Isometry3d T = randomPose(rng, 50.0, 2.0);
+    if ((T.linear() * axis.normalized()).head<2>().norm() < 0.1) continue;
+    const double ref = factors::headingOf(T.linear(), axis) + u(rng) + (i % 2 ? 2.0 * M_PI : 0.0);
+    auto f = std::make_shared<factors::HeadingFactor>(X(0), axis, ref, NoiseModel::isotropic(1, kSigma));
+    const FactorCostFunction analytic(f);
+    ceres::AutoDiffCostFunction<reference::HeadingResidual, 1, 7> autodiff(
+        new reference::HeadingResidual{axis.normalized(), ref, 1.0 / kSigma});
+    const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T);
+    const double* params[] = {x.data()};
+    double ra = 0.0, rd = 0.0;
+    Eigen::Matrix<double, 1, 7> Ja, Jd;
+    double* ja[] = {Ja.data()};
+    double* jd[] = {Jd.data()};
+    REQUIRE(analytic.Evaluate(params, &ra, ja));
+    REQUIRE(autodiff.Evaluate(params, &rd, jd));
+    INFO("point " << i << "\nanalytic " << Ja << "\nautodiff " << Jd);
+    // Same arithmetic up to the order of operations; whitened entries up to ~1/(0.1 sigma) = 5e3,
+    // so 1e-10 relative to the entry size.
+    REQUIRE(std::abs(ra - rd) < 1e-10 * (1.0 + std::abs(rd)));
+    REQUIRE((Ja - Jd).cwiseAbs().maxCoeff() < 1e-10 * (1.0 + Jd.cwiseAbs().maxCoeff()));
+  }
 }
