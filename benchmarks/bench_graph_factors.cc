@@ -40,14 +40,15 @@ const Eigen::Vector3d kGnssSigmas(0.02, 0.02, 0.05);
 const Eigen::Matrix<double, 6, 1> kBetweenSigmas =
     (Eigen::Matrix<double, 6, 1>() << 0.05, 0.05, 0.1, 0.01, 0.01, 0.02).finished();
 
-struct GnssCase {
+// Factors on one pose block (GNSS position, heading): the points and both cost functions.
+struct PoseCase {
   std::vector<Eigen::Matrix<double, 7, 1>> x;
   std::vector<std::unique_ptr<ceres::CostFunction>> analytic, autodiff;
 };
 
-GnssCase makeGnss() {
+PoseCase makeGnss() {
   std::mt19937_64 rng(1);
-  GnssCase c;
+  PoseCase c;
   const Eigen::Vector3d lever(0.5, -0.3, 1.8);
   for (int i = 0; i < kPoints; ++i) {
     const Eigen::Isometry3d T = randomPose(rng, 100.0, 1.0);
@@ -84,14 +85,9 @@ BetweenCase makeBetween() {
   return c;
 }
 
-struct HeadingCase {
-  std::vector<Eigen::Matrix<double, 7, 1>> x;
-  std::vector<std::unique_ptr<ceres::CostFunction>> analytic, autodiff;
-};
-
-HeadingCase makeHeading() {
+PoseCase makeHeading() {
   std::mt19937_64 rng(3);
-  HeadingCase c;
+  PoseCase c;
   const Eigen::Vector3d axis(0.0, -1.0, 0.0);  // the lateral rig's forward axis (-y of B)
   constexpr double kSigma = 0.002;
   for (int i = 0; i < kPoints; ++i) {
@@ -106,26 +102,11 @@ HeadingCase makeHeading() {
   return c;
 }
 
-void runHeading(benchmark::State& state, bool use_autodiff) {
-  const HeadingCase c = makeHeading();
-  double r[1];
-  double J[1 * 7];
-  double* jac[] = {J};
-  int k = 0;
-  for (auto _ : state) {
-    const double* params[] = {c.x[k].data()};
-    const ceres::CostFunction& f = use_autodiff ? *c.autodiff[k] : *c.analytic[k];
-    benchmark::DoNotOptimize(f.Evaluate(params, r, jac));
-    benchmark::ClobberMemory();
-    k = (k + 1) % kPoints;
-  }
-  state.SetItemsProcessed(state.iterations());
-}
-
-void runGnss(benchmark::State& state, bool use_autodiff) {
-  const GnssCase c = makeGnss();
-  double r[3];
-  double J[3 * 7];
+// Times one factor on a pose block with `Rows` residual rows.
+template <int Rows>
+void runPose(benchmark::State& state, const PoseCase& c, bool use_autodiff) {
+  double r[Rows];
+  double J[Rows * 7];
   double* jac[] = {J};
   int k = 0;
   for (auto _ : state) {
@@ -154,12 +135,12 @@ void runBetween(benchmark::State& state, bool use_autodiff) {
   state.SetItemsProcessed(state.iterations());
 }
 
-void BM_GnssPosition_Analytic(benchmark::State& state) { runGnss(state, false); }
-void BM_GnssPosition_AutoDiff(benchmark::State& state) { runGnss(state, true); }
+void BM_GnssPosition_Analytic(benchmark::State& state) { runPose<3>(state, makeGnss(), false); }
+void BM_GnssPosition_AutoDiff(benchmark::State& state) { runPose<3>(state, makeGnss(), true); }
 void BM_BetweenPose_Analytic(benchmark::State& state) { runBetween(state, false); }
 void BM_BetweenPose_AutoDiff(benchmark::State& state) { runBetween(state, true); }
-void BM_Heading_Analytic(benchmark::State& state) { runHeading(state, false); }
-void BM_Heading_AutoDiff(benchmark::State& state) { runHeading(state, true); }
+void BM_Heading_Analytic(benchmark::State& state) { runPose<1>(state, makeHeading(), false); }
+void BM_Heading_AutoDiff(benchmark::State& state) { runPose<1>(state, makeHeading(), true); }
 
 BENCHMARK(BM_GnssPosition_Analytic);
 BENCHMARK(BM_GnssPosition_AutoDiff);

@@ -42,6 +42,12 @@ const std::vector<Eigen::Vector3d> kAxes{Eigen::Vector3d::UnitX(), Eigen::Vector
                                          Eigen::Vector3d(2.0, 1.0, -0.5)};
 constexpr double kSigma = 0.002;  // rad: the straight-track sigma OLIS ships
 
+// Length of the horizontal part of the unit axis in W: the heading is well defined when it is
+// not small.
+double horizontalLength(const Eigen::Isometry3d& T, const Eigen::Vector3d& axis) {
+  return (T.linear() * axis.normalized()).head<2>().norm();
+}
+
 double residualAt(const factors::HeadingFactor& f, const Eigen::Isometry3d& T) {
   const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T);
   const double* params[] = {x.data()};
@@ -62,7 +68,7 @@ TEST_CASE("heading Jacobians pass the generic checker at small and large rotatio
       Eigen::Isometry3d base;
       do {
         base = randomPose(rng, 100.0, 2.0);
-      } while ((base.linear() * axis.normalized()).head<2>().norm() < 0.5);
+      } while (horizontalLength(base, axis) < 0.5);
       const double ref = factors::headingOf(base.linear(), axis) + 0.3;
       factors::HeadingFactor f(X(2), axis, ref, NoiseModel::isotropic(1, kSigma));
       const JacobianCheckReport report =
@@ -85,7 +91,7 @@ TEST_CASE("heading residual is zero on exact data, the offset otherwise, and wra
   for (int i = 0; i < 100; ++i) {
     const Eigen::Vector3d& axis = kAxes[i % kAxes.size()];
     const Eigen::Isometry3d T = randomPose(rng, 1000.0, 2.0);
-    if ((T.linear() * axis.normalized()).head<2>().norm() < 0.1) continue;
+    if (horizontalLength(T, axis) < 0.1) continue;
     const double psi = factors::headingOf(T.linear(), axis);
     factors::HeadingFactor exact(X(0), axis, psi, NoiseModel::isotropic(1, kSigma));
     // atan2 of the same numbers: exact to round-off.
@@ -201,7 +207,7 @@ TEST_CASE("heading analytic and AutoDiff reference agree on residual and ambient
   for (int i = 0; i < 100; ++i) {
     const Eigen::Vector3d& axis = kAxes[i % kAxes.size()];
     const Eigen::Isometry3d T = randomPose(rng, 50.0, 2.0);
-    if ((T.linear() * axis.normalized()).head<2>().norm() < 0.1) continue;
+    if (horizontalLength(T, axis) < 0.1) continue;
     const double ref = factors::headingOf(T.linear(), axis) + u(rng) + (i % 2 ? 2.0 * M_PI : 0.0);
     auto f = std::make_shared<factors::HeadingFactor>(X(0), axis, ref, NoiseModel::isotropic(1, kSigma));
     const FactorCostFunction analytic(f);
