@@ -37,7 +37,7 @@ struct FrameRecord {
   double plane_features = 0.0, matched_planes = 0.0, matched_edges = 0.0, too_far = 0.0, grazing = 0.0;
   double translation_m = 0.0, tilt_deg = 0.0, yaw_deg = 0.0, predicted_tilt_deg = kNaN;
   double roll_deg = 0.0, pitch_deg = 0.0, vertical_m = 0.0;
-  double signed_yaw_deg = 0.0, lateral_m = 0.0;
+  double signed_yaw_deg = 0.0, lateral_m = 0.0, along_m = 0.0;
 };
 
 double median(std::vector<double> v) {
@@ -61,7 +61,7 @@ RegistrationCheckBand summarize(const std::vector<FrameRecord>& frames, double t
   RegistrationCheckBand b;
   b.t_begin_s = t0;
   b.t_end_s = t1;
-  std::vector<double> feats, planes, edges, far, grazing, trans, tilt, yaw, pred, roll, pitch, vert, syaw, lat;
+  std::vector<double> feats, planes, edges, far, grazing, trans, tilt, yaw, pred, roll, pitch, vert, syaw, lat, along;
   for (const FrameRecord& f : frames) {
     if (f.t < t0 || f.t >= t1) continue;
     ++b.frames;
@@ -81,6 +81,7 @@ RegistrationCheckBand summarize(const std::vector<FrameRecord>& frames, double t
     vert.push_back(f.vertical_m);
     syaw.push_back(f.signed_yaw_deg);
     lat.push_back(f.lateral_m);
+    along.push_back(f.along_m);
   }
   b.median_plane_features = median(feats);
   b.median_matched_planes = median(planes);
@@ -96,6 +97,7 @@ RegistrationCheckBand summarize(const std::vector<FrameRecord>& frames, double t
   b.mean_vertical_error_m = mean(vert);
   b.mean_yaw_error_deg = mean(syaw);
   b.mean_lateral_error_m = mean(lat);
+  b.mean_along_error_m = mean(along);
   return b;
 }
 
@@ -208,10 +210,11 @@ RegistrationCheckReport checkRegistrationAtTruth(const sim::Scenario& scenario, 
         r.pitch_deg = dtheta_b.y() * kRadToDeg;
         r.vertical_m = dp_w.z();
         r.signed_yaw_deg = dtheta_w.z() * kRadToDeg;
-        // Left of the track's forward axis (O's x), horizontal.
+        // Left of the track's forward axis (O's x), horizontal; and along that axis, horizontal.
         const Eigen::Vector3d fwd_w = R * forward_b;
         const Eigen::Vector3d left_w = Eigen::Vector3d(-fwd_w.y(), fwd_w.x(), 0.0).normalized();
         r.lateral_m = dp_w.dot(left_w);
+        r.along_m = dp_w.dot(Eigen::Vector3d(fwd_w.x(), fwd_w.y(), 0.0).normalized());
         r.predicted_tilt_deg = predictedTiltSigmaDeg(reg.information, R);
       }
       records.push_back(r);
@@ -257,19 +260,20 @@ std::string formatRegistrationCheck(const RegistrationCheckReport& report) {
   os << "medians per frame; error of the succeeded registrations against the truth; "
         "predicted = RMS tilt the information claims\n";
   char line[512];
-  std::snprintf(line, sizeof line, "%-15s %6s %6s %7s %7s %6s %7s %7s %9s %8s %8s %9s %8s %8s %9s %8s %8s\n",
+  std::snprintf(line, sizeof line, "%-15s %6s %6s %7s %7s %6s %7s %7s %9s %8s %8s %9s %8s %8s %9s %8s %8s %9s\n",
                 "band [s]", "frames", "ok [%]", "planes", "matched", "edges", "too_far", "grazing", "transl[m]",
-                "tilt[d]", "pred[d]", "yaw[deg]", "roll_mu", "pitch_mu", "z_mu [m]", "yaw_mu", "lat_mu");
+                "tilt[d]", "pred[d]", "yaw[deg]", "roll_mu", "pitch_mu", "z_mu [m]", "yaw_mu", "lat_mu", "along_mu");
   os << line;
   auto row = [&](const RegistrationCheckBand& b, const std::string& label) {
     std::snprintf(line, sizeof line,
                   "%-15s %6d %6.1f %7.0f %7.0f %6.0f %7.0f %7.0f %9.4f %8.4f %8.4f %9.4f %+8.4f %+8.4f %+9.4f %+8.4f "
-                  "%+8.4f\n",
+                  "%+8.4f %+9.4f\n",
                   label.c_str(), b.frames, b.frames > 0 ? 100.0 * b.succeeded / b.frames : 0.0,
                   b.median_plane_features, b.median_matched_planes, b.median_matched_edges, b.median_planes_too_far,
                   b.median_planes_grazing, b.median_translation_error_m, b.median_tilt_error_deg,
                   b.median_predicted_tilt_sigma_deg, b.median_yaw_error_deg, b.mean_roll_error_deg,
-                  b.mean_pitch_error_deg, b.mean_vertical_error_m, b.mean_yaw_error_deg, b.mean_lateral_error_m);
+                  b.mean_pitch_error_deg, b.mean_vertical_error_m, b.mean_yaw_error_deg, b.mean_lateral_error_m,
+                  b.mean_along_error_m);
     os << line;
   };
   for (const RegistrationCheckBand& b : report.bands) {
@@ -279,7 +283,8 @@ std::string formatRegistrationCheck(const RegistrationCheckReport& report) {
   }
   row(report.total, "all");
   os << "(roll_mu, pitch_mu [deg]: signed mean rotation error about B's x and y axes; z_mu: signed mean W z error;\n"
-        " yaw_mu [deg]: signed mean rotation error about W's z; lat_mu [m]: signed mean error to the track's left)\n";
+        " yaw_mu [deg]: signed mean rotation error about W's z; lat_mu [m]: signed mean error to the track's left;\n"
+        " along_mu [m]: signed mean horizontal error along the track's forward axis)\n";
   return os.str();
 }
 

@@ -60,6 +60,9 @@ TEST_CASE("registration at the true pose succeeds on every frame of the straight
   // of opposite signs, as on sim-ch-long's open country: RESULTS, straight-track section).
   CHECK(std::abs(all.mean_yaw_error_deg) < 0.5 * all.median_yaw_error_deg);
   CHECK(std::abs(all.mean_lateral_error_m) < 0.5 * all.median_translation_error_m);
+  // And along the track: a map that pulls the scan back towards the viewpoints it was built from
+  // would show a negative mean (as in sim-ch-tunnel's tunnels: RESULTS, degeneracy section).
+  CHECK(std::abs(all.mean_along_error_m) < 0.5 * all.median_translation_error_m);
   // The bands cover the run, in order, and add up to the total.
   REQUIRE(report.bands.size() == 3);
   int frames = 0;

@@ -58,6 +58,10 @@ struct RegistrationCheckBand {
   // position error across the track (the vehicle's left +). Together they show a registration
   // that pivots about a point ahead (yaw and lateral error of one sign).
   double mean_yaw_error_deg = 0.0, mean_lateral_error_m = 0.0;
+  // Signed mean of the horizontal position error along the track's forward axis (O's x, + ahead of
+  // the truth). A map built from viewpoints behind the scan that pulls the scan back shows here;
+  // in the window it is what the odometer scale state takes up.
+  double mean_along_error_m = 0.0;
 };
 
 struct RegistrationCheckReport {
