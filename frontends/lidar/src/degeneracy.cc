@@ -88,7 +88,8 @@ void PoseInformation::addPlanePoint(const Eigen::Vector3d& n_w, const Eigen::Mat
   ++rows_;
 }
 
-bool PoseInformation::addFactor(const Factor& f, const double* const* parameters, int block) {
+bool PoseInformation::addFactor(const Factor& f, const double* const* parameters, int block,
+                                Weighting weighting) {
   if (block < 0 || block >= f.numBlocks() || f.tangentDim(block) != 6) return false;
   const int m = f.residualDim();
   Eigen::VectorXd r(m);
@@ -97,7 +98,13 @@ bool PoseInformation::addFactor(const Factor& f, const double* const* parameters
   J[std::size_t(block)].resize(m, 6);
   jac[std::size_t(block)] = J[std::size_t(block)].data();
   if (!f.evaluateWhitened(parameters, r.data(), jac.data())) return false;
-  const Eigen::Matrix<double, Eigen::Dynamic, 6> Jb = J[std::size_t(block)];
+  Eigen::Matrix<double, Eigen::Dynamic, 6> Jb = J[std::size_t(block)];
+  if (weighting == Weighting::kRobust && f.robust()) {
+    double rho[3];
+    f.robust()->evaluate(r.squaredNorm(), rho);
+    if (!(rho[1] >= 0.0) || !std::isfinite(rho[1])) return false;
+    Jb *= std::sqrt(rho[1]);
+  }
   addJacobian(Jb);
   return true;
 }
@@ -121,14 +128,33 @@ std::size_t PoseInformation::addFactors(const std::vector<std::shared_ptr<Factor
 
 std::optional<Eigen::MatrixXd> marginalRowsW(const Matrix6d& H, const Eigen::Matrix3d& R_w_b,
                                              const std::array<bool, 6>& keep_w, double share) {
-  if (!H.allFinite() || !R_w_b.allFinite() || !(share > 0.0) || !std::isfinite(share))
-    throw std::invalid_argument("marginalRowsW: H, R_w_b and share must be finite, share > 0");
-  // x_w = A x with A = diag(I, R_w_b) (orthonormal, so H_w = A^-T H A^-1 = A H A^T). Kept
+  return marginalRows(H, Eigen::Matrix3d::Identity(), R_w_b, keep_w, share);
+}
+
+double translationInformationShare(const Matrix6d& H, const Eigen::Vector3d& u_w) {
+  const double n = u_w.norm();
+  if (!u_w.allFinite() || !(n > 0.0)) throw std::invalid_argument("translationInformationShare: u must be finite and non-zero");
+  const Eigen::Matrix3d Htt = 0.5 * (H.topLeftCorner<3, 3>() + H.topLeftCorner<3, 3>().transpose());
+  const double trace = Htt.trace();
+  if (!(trace > 0.0)) return 0.0;
+  const Eigen::Vector3d u = u_w / n;
+  return std::clamp(u.dot(Htt * u) / trace, 0.0, 1.0);
+}
+
+std::optional<Eigen::MatrixXd> marginalRows(const Matrix6d& H, const Eigen::Matrix3d& R_w_a,
+                                            const Eigen::Matrix3d& R_w_b, const std::array<bool, 6>& keep_w,
+                                            double share) {
+  if (!H.allFinite() || !R_w_a.allFinite() || !R_w_b.allFinite() || !(share > 0.0) || !std::isfinite(share))
+    throw std::invalid_argument("marginalRows: H, R_w_a, R_w_b and share must be finite, share > 0");
+  if (!(R_w_a.transpose() * R_w_a).isApprox(Eigen::Matrix3d::Identity(), 1e-9))
+    throw std::invalid_argument("marginalRows: R_w_a must be orthonormal");
+  // x_w = A x with A = diag(R_w_a^T, R_w_b) (orthonormal, so H_w = A^-T H A^-1 = A H A^T). Kept
   // coordinates x_k = S x, marginalised ones x_m = M x (S, M: those rows of A).
-  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Identity();
+  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+  A.topLeftCorner<3, 3>() = R_w_a.transpose();
   A.bottomRightCorner<3, 3>() = R_w_b;
   const int nk = static_cast<int>(std::count(keep_w.begin(), keep_w.end(), true));
-  if (nk == 0 || nk == 6) throw std::invalid_argument("marginalRowsW: keep 1 to 5 of the 6 coordinates");
+  if (nk == 0 || nk == 6) throw std::invalid_argument("marginalRows: keep 1 to 5 of the 6 coordinates");
   Eigen::MatrixXd S(nk, 6), M(6 - nk, 6);
   for (int i = 0, ik = 0, im = 0; i < 6; ++i) {
     if (keep_w[std::size_t(i)]) S.row(ik++) = A.row(i);

@@ -322,3 +322,115 @@ TEST_CASE("marginal rows hold H's information over the kept W coordinates whatev
   CHECK_THROWS_AS(marginalRowsW(Matrix6d::Identity(), R, {true, true, true, true, true, true}, 0.5),
                   std::invalid_argument);
 }
+
+// lidar::marginalRows in other translation axes (OLIS's lidar.along_track_corridor_ratio:
+// the track's [along, left, up]): the rows hold nothing along the marginalised axis, and at the
+// kept coordinates share times the least H gives over it, x^T H x - (a^T H x)^2 / a^T H a for
+// the unit tangent a along the axis. With W's own axes it is marginalRowsW.
+TEST_CASE("marginal rows over the position along one axis keep the rest of H whatever that position",
+          "[lidar][degeneracy]") {
+  Eigen::Isometry3d T_w_b = Eigen::Isometry3d::Identity();
+  T_w_b.linear() = Eigen::AngleAxisd(0.7, Eigen::Vector3d(0.1, -0.3, 0.9).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d& R = T_w_b.linear();
+  // The translation axes: the tunnel's axis (body x, in W R e_x) first, then two across it.
+  Eigen::Matrix3d R_w_a;
+  R_w_a.col(0) = R.col(0);
+  R_w_a.col(1) = R.col(0).cross(Eigen::Vector3d::UnitZ()).normalized();
+  R_w_a.col(2) = R_w_a.col(0).cross(R_w_a.col(1));
+  const std::array<bool, 6> all_but_along{false, true, true, true, true, true};
+  const Vector6d a = (Vector6d() << R_w_a.col(0), 0, 0, 0).finished();
+  auto quad = [](const Matrix6d& M, const Vector6d& x) { return x.dot(M * x); };
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (const bool tunnel : {false, true}) {
+    INFO((tunnel ? "tunnel" : "box room"));
+    PoseInformation info;
+    for (const PlaneObs& o : planeObservations(tunnel ? lt::tunnel(true) : lt::boxRoom()))
+      info.addPlanePoint(R * o.n, R, o.p, 1.0 / (0.05 * 0.05));
+    const Matrix6d& H = info.matrix();
+    const double share = 0.7;
+    const auto J = marginalRows(H, R_w_a, R, all_but_along, share);
+    REQUIRE(J.has_value());
+    CHECK(J->rows() == 5);
+    const Matrix6d P = J->transpose() * *J;
+    CHECK((*J * a).norm() < 1e-9 * J->norm());
+    for (int trial = 0; trial < 50; ++trial) {
+      Vector6d x;
+      for (int i = 0; i < 6; ++i) x(i) = (i < 3 ? 1.0 : 0.05) * g(rng);
+      const double least = quad(H, x) - std::pow(a.dot(H * x), 2) / quad(H, a);
+      // Relative to the quadratic forms: rounding of sums of ~10^3 rows.
+      CHECK(std::fabs(quad(P, x) - share * least) < 1e-9 * quad(H, x));
+      CHECK(std::fabs(quad(P, x + g(rng) * a) - quad(P, x)) < 1e-9 * quad(H, x));
+    }
+    // W's axes: the same rows as marginalRowsW.
+    const std::array<bool, 6> height{true, true, false, true, true, true};
+    const auto Jw = marginalRowsW(H, R, height, share);
+    const auto Ji = marginalRows(H, Eigen::Matrix3d::Identity(), R, height, share);
+    REQUIRE(Jw.has_value());
+    REQUIRE(Ji.has_value());
+    CHECK((*Jw - *Ji).norm() == 0.0);
+  }
+  Eigen::Matrix3d skewed = R_w_a;
+  skewed.col(1) *= 1.01;
+  CHECK_THROWS_AS(marginalRows(Matrix6d::Identity(), skewed, R, all_but_along, 0.5), std::invalid_argument);
+  CHECK_THROWS_AS(marginalRows(Matrix6d::Identity(), R_w_a, R, all_but_along, 0.0), std::invalid_argument);
+}
+
+// lidar::translationInformationShare: a tunnel's plane normals face its axis hardly at all, a box
+// room's face each of its three axes about equally; the shares of three orthogonal axes add up to
+// 1 (the trace).
+TEST_CASE("the translation information share along an axis is what the normals face", "[lidar][degeneracy]") {
+  PoseInformation tunnel, room;
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  for (const PlaneObs& o : planeObservations(lt::tunnel(true))) tunnel.addPlanePoint(o.n, I, o.p);
+  for (const PlaneObs& o : planeObservations(lt::boxRoom())) room.addPlanePoint(o.n, I, o.p);
+  const double along = translationInformationShare(tunnel.matrix(), Eigen::Vector3d::UnitX());
+  INFO("tunnel along its axis " << along);
+  // Only the far end of the synthetic tunnel faces its axis: a few percent of the features at most.
+  CHECK(along < 0.05);
+  double sum = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    const double s = translationInformationShare(room.matrix(), 3.0 * Eigen::Vector3d::Unit(i));  // normalised
+    INFO("box room axis " << i << ": " << s);
+    CHECK(s > 0.15);
+    CHECK(s < 0.6);
+    sum += s;
+  }
+  CHECK(sum == Approx(1.0).epsilon(1e-12));
+  CHECK(translationInformationShare(Matrix6d::Zero(), Eigen::Vector3d::UnitX()) == 0.0);
+  CHECK_THROWS_AS(translationInformationShare(tunnel.matrix(), Eigen::Vector3d::Zero()), std::invalid_argument);
+  CHECK_THROWS_AS(translationInformationShare(tunnel.matrix(), Eigen::Vector3d(NAN, 0.0, 0.0)),
+                  std::invalid_argument);
+}
+
+// PoseInformation::Weighting::kRobust: a plane factor with a Huber kernel of scale k (whitened)
+// adds its rows unchanged while |r| <= k and times sqrt(k / |r|) beyond (Huber: rho'(s) =
+// k / sqrt(s) for s > k^2), what an iteratively reweighted solve gives it; without a kernel the
+// two weightings agree.
+TEST_CASE("robust-weighted pose information scales each factor's rows by its kernel's weight", "[lidar][degeneracy]") {
+  Eigen::Isometry3d T_w_b = Eigen::Isometry3d::Identity();
+  T_w_b.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.3, 0.2, 1.0).normalized()).toRotationMatrix();
+  T_w_b.translation() = Eigen::Vector3d(5.0, -2.0, 1.0);
+  const Eigen::Matrix<double, 7, 1> x = (Eigen::Matrix<double, 7, 1>() << T_w_b.translation(),
+                                         Eigen::Quaterniond(T_w_b.linear()).coeffs()).finished();
+  const double* params[1] = {x.data()};
+  const double sigma = 0.05, k = 2.0;  // Huber at 2 sigma (0.1 m)
+  const Eigen::Vector3d p_l(10.0, 1.0, -0.5), n_w = Eigen::Vector3d(0.6, 0.0, 0.8);
+  const Eigen::Vector3d p_w = T_w_b * p_l;  // T_b_l = identity
+  for (const double offset_m : {0.0, 0.05, 0.3, 1.0}) {
+    INFO("point " << offset_m << " m off its plane");
+    const double d_w = -n_w.dot(p_w) + offset_m;  // residual n.p + d = offset
+    const factors::LidarPlaneFactor robust(X(0), p_l, n_w, d_w, Eigen::Isometry3d::Identity(),
+                                           NoiseModel::isotropic(1, sigma), RobustKernel::huber(k));
+    const factors::LidarPlaneFactor plain(X(0), p_l, n_w, d_w, Eigen::Isometry3d::Identity(),
+                                          NoiseModel::isotropic(1, sigma));
+    PoseInformation w, rw, plain_rw;
+    REQUIRE(w.addFactor(robust, params, 0));
+    REQUIRE(rw.addFactor(robust, params, 0, PoseInformation::Weighting::kRobust));
+    REQUIRE(plain_rw.addFactor(plain, params, 0, PoseInformation::Weighting::kRobust));
+    const double r = offset_m / sigma;
+    const double weight = std::abs(r) <= k ? 1.0 : k / std::abs(r);
+    CHECK((rw.matrix() - weight * w.matrix()).norm() < 1e-12 * w.matrix().norm());
+    CHECK((plain_rw.matrix() - w.matrix()).norm() == 0.0);
+  }
+}

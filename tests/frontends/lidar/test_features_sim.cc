@@ -82,10 +82,6 @@ Matrix6d planeInformation(const PreprocessedFrame& f, const FeatureSet& fs) {
 }
 
 // Relative information along the track: d^T H d / trace(H_tt), d = [track direction, 0].
-double alongTrackShare(const Matrix6d& H, const Eigen::Vector3d& dir) {
-  return dir.dot(H.topLeftCorner<3, 3>() * dir) / H.topLeftCorner<3, 3>().trace();
-}
-
 }  // namespace
 
 TEST_CASE("simulated Livox frames: consecutive firings of one laser are neighbours on the surface",
@@ -151,8 +147,8 @@ TEST_CASE("simulated tunnel: along-track is the weakest direction of the LiDAR i
   const DegeneracyConfig dc;
   const DegeneracyReport r_tun = analyzeDegeneracy(H_tun, dc);
   const DegeneracyReport r_open = analyzeDegeneracy(H_open, dc);
-  const double share_tun = alongTrackShare(H_tun, tun.track_dir_l);
-  const double share_open = alongTrackShare(H_open, open.track_dir_l);
+  const double share_tun = translationInformationShare(H_tun, tun.track_dir_l);
+  const double share_open = translationInformationShare(H_open, open.track_dir_l);
   Vector6d d_tun = Vector6d::Zero();
   d_tun.head<3>() = tun.track_dir_l;
   char line[300];

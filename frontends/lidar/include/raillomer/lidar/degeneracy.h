@@ -94,6 +94,20 @@ DegeneracyReport analyzeDegeneracy(const Matrix6d& information, const Degeneracy
 std::optional<Eigen::MatrixXd> marginalRowsW(const Matrix6d& H, const Eigen::Matrix3d& R_w_b,
                                              const std::array<bool, 6>& keep_w, double share);
 
+// The same with the translation in other axes: the tangent x_a = [R_w_a^T dp, R_w_b dtheta],
+// R_w_a orthonormal (its columns the axes in W), e.g. the track's forward, left and up axes to
+// marginalise over the position along the track alone. marginalRowsW is R_w_a = I. Throws
+// std::invalid_argument also when R_w_a is not orthonormal (to 1e-9).
+std::optional<Eigen::MatrixXd> marginalRows(const Matrix6d& H, const Eigen::Matrix3d& R_w_a,
+                                            const Eigen::Matrix3d& R_w_b, const std::array<bool, 6>& keep_a,
+                                            double share);
+
+// u^T H_tt u / trace(H_tt): the share of H's translation information that faces the unit axis u
+// (W), in [0, 1]; for point-to-plane rows the cos^2-weighted share of the normals along u. 0 when
+// H holds no translation information. Throws std::invalid_argument if u is not a finite non-zero
+// vector (it is normalised).
+double translationInformationShare(const Matrix6d& H, const Eigen::Vector3d& u_w);
+
 // Accumulates H = sum J^T J of the 6-DoF pose block.
 class PoseInformation {
  public:
@@ -103,9 +117,14 @@ class PoseInformation {
   // p_b the point in B (paper eq. 11 Jacobian: [n^T, -n^T R_w_b [p_b]x]), weight 1/sigma^2.
   void addPlanePoint(const Eigen::Vector3d& n_w, const Eigen::Matrix3d& R_w_b, const Eigen::Vector3d& p_b,
                      double weight = 1.0);
-  // Evaluates f at `parameters` (whitened, no robust kernel) and adds the rows of block
-  // `block`; false if it cannot evaluate or the block's tangent is not 6-D.
-  bool addFactor(const Factor& f, const double* const* parameters, int block);
+  // kWhitened: the whitened rows J. kRobust: times sqrt(rho'(|r|^2)) of the factor's robust
+  // kernel at these parameters (the weight an iteratively reweighted solve gives it there), so a
+  // residual the kernel down-weights adds less; the same as kWhitened without a kernel.
+  enum class Weighting { kWhitened, kRobust };
+  // Evaluates f at `parameters` and adds the rows of block `block`, weighted as above; false if
+  // it cannot evaluate, the block's tangent is not 6-D, or the kernel's weight is not finite.
+  bool addFactor(const Factor& f, const double* const* parameters, int block,
+                 Weighting weighting = Weighting::kWhitened);
   // Every factor involving `pose`, evaluated at `values`; returns how many were added.
   std::size_t addFactors(const std::vector<std::shared_ptr<Factor>>& factors, Key pose, const Values& values);
 
