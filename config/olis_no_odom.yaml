@@ -157,6 +157,9 @@ lidar:
   receding_min_speed_mps: 0.2    # receding: faster than this along -x of L (1.0 left the start's slow frames to the LiDAR)
   grazing_fallback_incidence_deg: 4  # a failed registration is tried once more with planes down to 4 deg (0 = off):
                                  # open country's ground 13-26 m ahead (RESULTS: sim-hq-long 0.326 -> 0.191 %)
+  along_track_corridor_ratio: 0  # 0 = off; r > 0: a frame whose LiDAR factors hold less than r times as much
+                                 # translation information along the track as across it (a corridor: tunnel walls)
+                                 # gives the window none of the along-track part (olis_config.h)
   max_edge_factors: 40           # LiDAR factors per frame kept in the window (evenly subsampled)
   max_plane_factors: 120
   consistency_weight:            # scatter-matched weight of the window's edge/plane factors (olis_config.h)

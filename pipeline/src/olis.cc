@@ -60,6 +60,8 @@ constexpr double kDegToRad = M_PI / 180.0;
 constexpr std::array<bool, 6> kKeepHorizontal{true, true, false, false, false, true};
 // ... and that lidar.tilt_information_fraction gives back: the translation and the yaw.
 constexpr std::array<bool, 6> kKeepTranslationYaw{true, true, true, false, false, true};
+// lidar::marginalRows in the track's axes [along, left, up] and W's rotation: all but the along-track position.
+constexpr std::array<bool, 6> kKeepAllButAlong{false, true, true, true, true, true};
 
 double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -945,6 +947,35 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
               tilt_f < 1.0 ? "lidar_translation_yaw" : "lidar_horizontal", std::vector<Key>{X(k)},
               std::vector<ManifoldPtr>{manifolds::pose()}, std::vector<Eigen::VectorXd>{Eigen::VectorXd(x)}, *J,
               Eigen::VectorXd::Zero(J->rows()), false));
+      }
+    }
+    if (use_points && odo && config.lidar.along_track_corridor_ratio > 0.0 && !lidar_factors.empty()) {
+      // lidar.along_track_corridor_ratio: a corridor (the factors' translation information along
+      // the track a small part of that across it), so none along it; the rest as one linear prior
+      // at T_init.
+      // Only with the odometer: without it nothing else would hold the position along the track.
+      lidar::PoseInformation pi;
+      const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T_init);
+      const double* params[1] = {x.data()};
+      for (const FactorPtr& fac : lidar_factors)
+        pi.addFactor(*fac, params, 0, lidar::PoseInformation::Weighting::kRobust);
+      const Eigen::Vector3d fwd_w = T_init.rotation() * forward_b;
+      const Eigen::Vector3d along_w = Eigen::Vector3d(fwd_w.x(), fwd_w.y(), 0.0).normalized();
+      const Eigen::Vector3d left_w(-along_w.y(), along_w.x(), 0.0);
+      if (lidar::translationInformationShare(pi.matrix(), along_w) <
+          config.lidar.along_track_corridor_ratio * lidar::translationInformationShare(pi.matrix(), left_w)) {
+        Eigen::Matrix3d R_w_track;  // columns: along, left, up (W)
+        R_w_track.col(0) = along_w;
+        R_w_track.col(1) = left_w;
+        R_w_track.col(2) = Eigen::Vector3d::UnitZ();
+        const auto J = lidar::marginalRows(pi.matrix(), R_w_track, T_init.rotation(), kKeepAllButAlong, 1.0);
+        lidar_factors.clear();
+        if (J)
+          lidar_factors.push_back(std::make_shared<LinearFactor>(
+              "lidar_without_along", std::vector<Key>{X(k)}, std::vector<ManifoldPtr>{manifolds::pose()},
+              std::vector<Eigen::VectorXd>{Eigen::VectorXd(x)}, *J, Eigen::VectorXd::Zero(J->rows()), false));
+        ++stats.along_withheld_frames;
+        scan.along_withheld = true;
       }
     }
   } else {

@@ -301,6 +301,12 @@ OlisConfig loadOlisConfig(const std::string& path) {
                         "0 (off) or an angle below lidar.registration.correspondence.plane_min_incidence_deg (" +
                             std::to_string(c.lidar.registration.correspondence.plane_min_incidence_deg) + " deg)",
                         std::to_string(c.lidar.grazing_fallback_incidence_deg));
+    c.lidar.along_track_corridor_ratio = s.number(
+        "along_track_corridor_ratio", "a ratio in [0, 1) (0 = off)", 0.0, false, 1.0);
+    if (c.lidar.along_track_corridor_ratio >= 1.0)
+      throw ConfigError(path, yaml::lineOf(s.child("along_track_corridor_ratio")),
+                        "lidar.along_track_corridor_ratio", "a ratio in [0, 1) (0 = off)",
+                        std::to_string(c.lidar.along_track_corridor_ratio));
     c.lidar.max_edge_factors = s.integer("max_edge_factors", "an integer >= 0", 0);
     c.lidar.max_plane_factors = s.integer("max_plane_factors", "an integer >= 0", 0);
     {

@@ -101,6 +101,7 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
     CHECK_FALSE(c->lidar.verticalFractionApplies(Eigen::Vector3d(-0.1, 0.0, 0.0)));
     CHECK_FALSE(c->lidar.verticalFractionApplies(Eigen::Vector3d(20.0, 0.0, 0.0)));
     CHECK(c->lidar.grazing_fallback_incidence_deg == 4.0);
+    CHECK(c->lidar.along_track_corridor_ratio == 0.0);
     CHECK(c->lidar.threads == 2);  // this machine's 2 cores
     // The straight-track heading constraint ships off, with the thresholds straight_track.h
     // derives.
@@ -221,6 +222,14 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
     CHECK(e.found() == "8.000000");
     errorOfEdit(base, "  grazing_fallback_incidence_deg: 4 ", "  grazing_fallback_incidence_deg: -1 ",
                 "olis_fallback_negative", "lidar.grazing_fallback_incidence_deg");
+  }
+  SECTION("an along-track share outside [0, 1)") {
+    const std::string key = "  along_track_corridor_ratio: 0 ";
+    const ConfigError e = errorOfEdit(base, key, "  along_track_corridor_ratio: 1 ", "olis_along_one",
+                                      "lidar.along_track_corridor_ratio");
+    CHECK(e.found() == "1.000000");
+    errorOfEdit(base, key, "  along_track_corridor_ratio: -0.1 ", "olis_along_negative",
+                "lidar.along_track_corridor_ratio");
   }
   SECTION("LiDAR front-end threads outside [1, 16], or under their old key") {
     const std::string key = "  threads: 2 ";

@@ -541,3 +541,42 @@ TEST_CASE("on a straight the heading constraint starts after window_m and holds 
   CHECK(on.ate.translation_m.rmse < 0.1);
   CHECK(off.ate.translation_m.rmse < 0.1);
 }
+
+TEST_CASE("in a tunnel the along-track withholding gives the window the LiDAR's information less the along-track "
+          "position",
+          "[pipeline][olis]") {
+  // sim-test-tunnel: 30 s at 100 km/h from a moving start, through a 300 m tunnel (10.4-21.2 s).
+  const Recording rec = record("sim-test-tunnel", 1e9);
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  const double shipped = config.lidar.along_track_corridor_ratio;
+  config.lidar.along_track_corridor_ratio = 0.1;
+  const RunResult on = run(config, rec);
+  config.lidar.along_track_corridor_ratio = 0.0;
+  const RunResult off = run(config, rec);
+  INFO("shipped ratio " << shipped << "; withheld " << on.stats.along_withheld_frames << " of " << on.stats.states
+                        << " states; ATE " << on.ate.translation_m.rmse << " / " << off.ate.translation_m.rmse << " m");
+  // Frames whose factors hold less than a tenth as much translation information along the track
+  // as across it: measured 14 of 280, 11 of them at the portal and in the tunnel (a tunnel frame
+  // ~0.01 / 0.7; open country's bed has both low; sim-test-straight's line 0.28 along:
+  // test_features_sim.cc).
+  CHECK(on.stats.along_withheld_frames > 5);
+  CHECK(on.stats.along_withheld_frames < on.stats.states / 4);
+  std::size_t flagged = 0, flagged_in_tunnel = 0;
+  for (const auto& s : on.stats.scans) {
+    if (!s.along_withheld) continue;
+    ++flagged;
+    // Only accepted registrations in points mode give factors to withhold from.
+    CHECK(s.registration == raillomer::pipeline::OlisScanReport::Registration::kOk);
+    CHECK(s.degenerate_directions == 0);
+    if (s.t > 9.0 && s.t < 22.0) ++flagged_in_tunnel;  // the portal's approach and the tunnel
+  }
+  CHECK(flagged == on.stats.along_withheld_frames);
+  CHECK(flagged_in_tunnel * 2 > flagged);
+  CHECK(off.stats.along_withheld_frames == 0);
+  // Both track the truth. The start at 100 km/h with the odometer scale state at its prior
+  // (the true scale 1.5 % below it) costs about 2.5 m along the track over the 830 m (measured
+  // 2.64 m off, 2.69 m on); 3.5 m leaves 1 m for the rest, a divergence would be tens of metres.
+  REQUIRE(on.ate.association.pairs.size() > 250);
+  CHECK(on.ate.translation_m.rmse < 3.5);
+  CHECK(off.ate.translation_m.rmse < 3.5);
+}

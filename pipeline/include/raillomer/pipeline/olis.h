@@ -124,6 +124,9 @@ struct OlisScanReport {
   int degenerate_directions = 0;
   bool rail_found = false;
   bool on_straight = false;  // the state got the straight-track HeadingFactor
+  // The frame's LiDAR said nothing about the position along the track: its factors' translation
+  // information along it was below lidar.along_track_corridor_ratio times that across it.
+  bool along_withheld = false;
   // The variance weight per axis of B in force after this frame: what its edge/plane factors
   // got, when it used them (lidar.consistency_weight; 1 when it is off or before the first
   // accepted frame). In kScalar mode the three are equal.
@@ -155,6 +158,9 @@ struct OlisStats {
   // Accepted registrations whose height and tilt the window took from the IMU and odometer
   // (lidar.vertical_information_fraction and _when).
   std::size_t vertical_withheld_frames = 0;
+  // Frames whose LiDAR factors were marginalised over the along-track position
+  // (lidar.along_track_corridor_ratio).
+  std::size_t along_withheld_frames = 0;
   std::size_t degenerate_frames = 0;   // frames with at least one degenerate direction
   std::size_t rail_found = 0, rail_factors = 0;
   std::size_t rail_edge_points = 0;    // rail-head points kept for matching (rail.rail_points)

@@ -158,6 +158,24 @@ struct OlisLidarConfig {
   // motion, the same twin climbs at 0.1 mrad; and applied always the fraction costs the tunnels
   // their scale (sim-ch-tunnel 0.127 -> 0.466 %), where walls and roof give the LiDAR an unbiased
   // height and tilt (RESULTS, "Experiments of the vertical-information revision").
+  // Along-track withholding in a corridor, a ratio in [0, 1); 0 = off. In a frame whose edge/plane
+  // factors hold less than r times as much translation information along the track as across it
+  // (lidar::translationInformationShare of the horizontal forward and left axes at the registered
+  // pose; tunnel walls: ~0.01 / 0.7, open country's bed: 0.005-0.03 / 0.005-0.07, so only a
+  // corridor passes), they are replaced by one linear prior on X(k) with their information
+  // marginalised over the along-track position (lidar::marginalRows): the LiDAR keeps the lateral
+  // position, the height and the rotation, and the IMU/odometer alone decide along the track.
+  // Why: in a tunnel the map, built from viewpoints behind the scan, pulls the scan back
+  // (`raillomer check-registration`, along_mu: -0.07 to -0.10 m per frame in sim-ch-tunnel's
+  // tunnels), the odometer scale state takes that pull up (mean error -0.27 %), and that is most
+  // of the tunnel twin's ATE (RESULTS, "Along-track withholding in a corridor"). Withheld on the
+  // along-track share alone (< 0.10), open country lost cross-track accuracy (sim-ch-long 0.159 ->
+  // 0.184 %). Shipped 0 (off): at r = 0.1 sim-ch-tunnel went 0.127 -> 0.059 %, but single runs do
+  // not show it better on every twin (sim-hq-short 0.052 -> 0.106-0.123 %).
+  // Points mode only (a degenerate frame's registration prior already drops its weakest
+  // directions), and only with the odometer (use_odometer: without it nothing else holds the
+  // position along the track, so the ablation olis_no_odom keeps the LiDAR's). Not in the paper.
+  double along_track_corridor_ratio = 0.0;
   enum class VerticalWhen { kAlways, kReceding };
   VerticalWhen vertical_information_when = VerticalWhen::kAlways;
   double receding_min_speed_mps = 1.0;
