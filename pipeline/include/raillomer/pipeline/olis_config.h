@@ -167,11 +167,12 @@ struct OlisLidarConfig {
   // position, the height and the rotation, and the IMU/odometer alone decide along the track.
   // Why: in a tunnel the map, built from viewpoints behind the scan, pulls the scan back
   // (`raillomer check-registration`, along_mu: -0.07 to -0.10 m per frame in sim-ch-tunnel's
-  // tunnels), the odometer scale state takes that pull up (mean error -0.27 %), and that is most
-  // of the tunnel twin's ATE (RESULTS, "Along-track withholding in a corridor"). Withheld on the
+  // tunnels), the odometer scale state takes that pull up (mean error -0.27 %), and on the preset
+  // seed that is most of the tunnel twin's ATE (RESULTS, "Along-track withholding in a corridor"). Withheld on the
   // along-track share alone (< 0.10), open country lost cross-track accuracy (sim-ch-long 0.159 ->
-  // 0.184 %). Shipped 0 (off): at r = 0.1 sim-ch-tunnel went 0.127 -> 0.059 %, but single runs do
-  // not show it better on every twin (sim-hq-short 0.052 -> 0.106-0.123 %).
+  // 0.184 %). Shipped 0 (off): at r = 0.1 it is worse on all three seeds of sim-ch-tunnel (0.127 /
+  // 0.071 / 0.052 -> 0.152 / 0.125 / 0.118 %), raising their along-track error: the biased
+  // along-track information still helps on balance.
   // Points mode only (a degenerate frame's registration prior already drops its weakest
   // directions), and only with the odometer (use_odometer: without it nothing else holds the
   // position along the track, so the ablation olis_no_odom keeps the LiDAR's). Not in the paper.
