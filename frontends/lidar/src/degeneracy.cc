@@ -142,22 +142,22 @@ double translationInformationShare(const Matrix6d& H, const Eigen::Vector3d& u_w
 }
 
 std::optional<Eigen::MatrixXd> marginalRows(const Matrix6d& H, const Eigen::Matrix3d& R_w_a,
-                                            const Eigen::Matrix3d& R_w_b, const std::array<bool, 6>& keep_w,
+                                            const Eigen::Matrix3d& R_w_b, const std::array<bool, 6>& keep_a,
                                             double share) {
   if (!H.allFinite() || !R_w_a.allFinite() || !R_w_b.allFinite() || !(share > 0.0) || !std::isfinite(share))
     throw std::invalid_argument("marginalRows: H, R_w_a, R_w_b and share must be finite, share > 0");
   if (!(R_w_a.transpose() * R_w_a).isApprox(Eigen::Matrix3d::Identity(), 1e-9))
     throw std::invalid_argument("marginalRows: R_w_a must be orthonormal");
-  // x_w = A x with A = diag(R_w_a^T, R_w_b) (orthonormal, so H_w = A^-T H A^-1 = A H A^T). Kept
+  // x_a = A x with A = diag(R_w_a^T, R_w_b) (orthonormal, so H_a = A^-T H A^-1 = A H A^T). Kept
   // coordinates x_k = S x, marginalised ones x_m = M x (S, M: those rows of A).
   Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
   A.topLeftCorner<3, 3>() = R_w_a.transpose();
   A.bottomRightCorner<3, 3>() = R_w_b;
-  const int nk = static_cast<int>(std::count(keep_w.begin(), keep_w.end(), true));
+  const int nk = static_cast<int>(std::count(keep_a.begin(), keep_a.end(), true));
   if (nk == 0 || nk == 6) throw std::invalid_argument("marginalRows: keep 1 to 5 of the 6 coordinates");
   Eigen::MatrixXd S(nk, 6), M(6 - nk, 6);
   for (int i = 0, ik = 0, im = 0; i < 6; ++i) {
-    if (keep_w[std::size_t(i)]) S.row(ik++) = A.row(i);
+    if (keep_a[std::size_t(i)]) S.row(ik++) = A.row(i);
     else M.row(im++) = A.row(i);
   }
   const Eigen::MatrixXd Hkk = S * H * S.transpose(), Hkm = S * H * M.transpose(), Hmm = M * H * M.transpose();
