@@ -957,8 +957,9 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       lidar::PoseInformation pi;
       const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T_init);
       const double* params[1] = {x.data()};
-      for (const FactorPtr& fac : lidar_factors)
-        pi.addFactor(*fac, params, 0, lidar::PoseInformation::Weighting::kRobust);
+      // Whitened, as the other marginal priors here: with the robust weights (kRobust) all three
+      // seeds of sim-ch-tunnel came out worse than without the option (RESULTS).
+      for (const FactorPtr& fac : lidar_factors) pi.addFactor(*fac, params, 0);
       const Eigen::Vector3d fwd_w = T_init.rotation() * forward_b;
       const Eigen::Vector3d along_w = Eigen::Vector3d(fwd_w.x(), fwd_w.y(), 0.0).normalized();
       const Eigen::Vector3d left_w(-along_w.y(), along_w.x(), 0.0);

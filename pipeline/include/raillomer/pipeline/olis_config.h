@@ -160,8 +160,8 @@ struct OlisLidarConfig {
   // height and tilt (RESULTS, "Experiments of the vertical-information revision").
   // Along-track withholding in a corridor, a ratio in [0, 1); 0 = off. In a frame whose edge/plane
   // factors hold less than r times as much translation information along the track as across it
-  // (lidar::translationInformationShare of the horizontal forward and left axes at the registered
-  // pose; tunnel walls: ~0.01 / 0.7, open country's bed: 0.005-0.03 / 0.005-0.07, so only a
+  // (lidar::translationInformationShare of the horizontal forward and left axes of their whitened
+  // information at the registered pose; tunnel walls: ~0.01 / 0.7, open country's bed: 0.005-0.03 / 0.005-0.07, so only a
   // corridor passes), they are replaced by one linear prior on X(k) with their information
   // marginalised over the along-track position (lidar::marginalRows): the LiDAR keeps the lateral
   // position, the height and the rotation, and the IMU/odometer alone decide along the track.
@@ -170,9 +170,8 @@ struct OlisLidarConfig {
   // tunnels), the odometer scale state takes that pull up (mean error -0.27 %), and on the preset
   // seed that is most of the tunnel twin's ATE (RESULTS, "Along-track withholding in a corridor"). Withheld on the
   // along-track share alone (< 0.10), open country lost cross-track accuracy (sim-ch-long 0.159 ->
-  // 0.184 %). Shipped 0 (off): at r = 0.1 it is worse on all three seeds of sim-ch-tunnel (0.127 /
-  // 0.071 / 0.052 -> 0.152 / 0.125 / 0.118 %), raising their along-track error: the biased
-  // along-track information still helps on balance.
+  // 0.184 %). Shipped 0 (off): at r = 0.1 sim-ch-tunnel's three seeds go 0.127 / 0.071 / 0.052 ->
+  // 0.059 / 0.047 / 0.074 %, but sim-ch-long 0.159 -> 0.217 % and sim-hq-short 0.052 -> 0.123 %.
   // Points mode only (a degenerate frame's registration prior already drops its weakest
   // directions), and only with the odometer (use_odometer: without it nothing else holds the
   // position along the track, so the ablation olis_no_odom keeps the LiDAR's). Not in the paper.
