@@ -63,6 +63,23 @@ constexpr std::array<bool, 6> kKeepTranslationYaw{true, true, true, false, false
 // lidar::marginalRows in the track's axes [along, left, up] and W's rotation: all but the along-track position.
 constexpr std::array<bool, 6> kKeepAllButAlong{false, true, true, true, true, true};
 
+// A linear prior with rows J (and zero offset) on the pose `key`, anchored at T: the LiDAR's
+// registration prior and its marginal priors.
+FactorPtr linearPosePrior(const char* name, Key key, const Eigen::Isometry3d& T, const Eigen::MatrixXd& J) {
+  return std::make_shared<LinearFactor>(name, std::vector<Key>{key}, std::vector<ManifoldPtr>{manifolds::pose()},
+                                        std::vector<Eigen::VectorXd>{poseToAmbient(T)}, J,
+                                        Eigen::VectorXd::Zero(J.rows()), false);
+}
+
+// The whitened information of single-pose factors (the frame's LiDAR factors) at T.
+lidar::Matrix6d informationAt(const std::vector<FactorPtr>& factors, const Eigen::Isometry3d& T) {
+  lidar::PoseInformation pi;
+  const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T);
+  const double* params[1] = {x.data()};
+  for (const FactorPtr& f : factors) pi.addFactor(*f, params, 0);
+  return pi.matrix();
+}
+
 double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
@@ -878,10 +895,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
             if (Jh) Js.bottomRows(Jh->rows()) = *Jh;
             J = Js;
           }
-          if (J.rows() > 0)
-            lidar_factors.push_back(std::make_shared<LinearFactor>(
-                "lidar_registration_prior", std::vector<Key>{X(k)}, std::vector<ManifoldPtr>{manifolds::pose()},
-                std::vector<Eigen::VectorXd>{poseToAmbient(T_reg)}, J, Eigen::VectorXd::Zero(J.rows()), false));
+          if (J.rows() > 0) lidar_factors.push_back(linearPosePrior("lidar_registration_prior", X(k), T_reg, J));
         }
         use_points = false;
       }
@@ -934,49 +948,35 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
         // rows) or over the height and the tilt (horizontal translation and yaw rows), so that
         // roll and pitch, or also the height, lean less on the LiDAR. The factors' information
         // is kept H, hence the share (1 - kept) / kept of it.
-        lidar::PoseInformation pi;
-        const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T_init);
-        const double* params[1] = {x.data()};
-        for (const FactorPtr& fac : lidar_factors) pi.addFactor(*fac, params, 0);
+        const lidar::Matrix6d H = informationAt(lidar_factors, T_init);
         const double share = kept > 0.0 ? (1.0 - kept) / kept : 1.0;
         if (kept == 0.0) lidar_factors.clear();
-        const auto J = lidar::marginalRowsW(pi.matrix(), T_init.rotation(),
+        const auto J = lidar::marginalRowsW(H, T_init.rotation(),
                                             tilt_f < 1.0 ? kKeepTranslationYaw : kKeepHorizontal, share);
         if (J)
-          lidar_factors.push_back(std::make_shared<LinearFactor>(
-              tilt_f < 1.0 ? "lidar_translation_yaw" : "lidar_horizontal", std::vector<Key>{X(k)},
-              std::vector<ManifoldPtr>{manifolds::pose()}, std::vector<Eigen::VectorXd>{Eigen::VectorXd(x)}, *J,
-              Eigen::VectorXd::Zero(J->rows()), false));
+          lidar_factors.push_back(
+              linearPosePrior(tilt_f < 1.0 ? "lidar_translation_yaw" : "lidar_horizontal", X(k), T_init, *J));
       }
-    }
-    if (use_points && odo && config.lidar.along_track_corridor_ratio > 0.0 && !lidar_factors.empty()) {
-      // lidar.along_track_corridor_ratio: a corridor (the factors' translation information along
-      // the track a small part of that across it), so none along it; the rest as one linear prior
-      // at T_init.
-      // Only with the odometer: without it nothing else would hold the position along the track.
-      lidar::PoseInformation pi;
-      const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T_init);
-      const double* params[1] = {x.data()};
-      // Whitened, as the other marginal priors here: with the robust weights (kRobust) all three
-      // seeds of sim-ch-tunnel came out worse than without the option (RESULTS).
-      for (const FactorPtr& fac : lidar_factors) pi.addFactor(*fac, params, 0);
-      const Eigen::Vector3d fwd_w = T_init.rotation() * forward_b;
-      const Eigen::Vector3d along_w = Eigen::Vector3d(fwd_w.x(), fwd_w.y(), 0.0).normalized();
-      const Eigen::Vector3d left_w(-along_w.y(), along_w.x(), 0.0);
-      if (lidar::translationInformationShare(pi.matrix(), along_w) <
-          config.lidar.along_track_corridor_ratio * lidar::translationInformationShare(pi.matrix(), left_w)) {
-        Eigen::Matrix3d R_w_track;  // columns: along, left, up (W)
-        R_w_track.col(0) = along_w;
-        R_w_track.col(1) = left_w;
-        R_w_track.col(2) = Eigen::Vector3d::UnitZ();
-        const auto J = lidar::marginalRows(pi.matrix(), R_w_track, T_init.rotation(), kKeepAllButAlong, 1.0);
-        lidar_factors.clear();
-        if (J)
-          lidar_factors.push_back(std::make_shared<LinearFactor>(
-              "lidar_without_along", std::vector<Key>{X(k)}, std::vector<ManifoldPtr>{manifolds::pose()},
-              std::vector<Eigen::VectorXd>{Eigen::VectorXd(x)}, *J, Eigen::VectorXd::Zero(J->rows()), false));
-        ++stats.along_withheld_frames;
-        scan.along_withheld = true;
+      if (odo && config.lidar.along_track_corridor_ratio > 0.0 && !lidar_factors.empty()) {
+        // lidar.along_track_corridor_ratio: a corridor (the factors' translation information along
+        // the track a small part of that across it), so none along it; the rest as one linear prior
+        // at T_init. Only with the odometer: without it nothing else would hold the position along
+        // the track. Whitened, as the other marginal priors here (robust-weighted, all three seeds
+        // of sim-ch-tunnel came out worse than without the option: RESULTS).
+        const lidar::Matrix6d H = informationAt(lidar_factors, T_init);
+        const Eigen::Vector3d fwd_w = T_init.rotation() * forward_b;
+        const Eigen::Vector3d along_w = Eigen::Vector3d(fwd_w.x(), fwd_w.y(), 0.0).normalized();
+        const Eigen::Vector3d left_w(-along_w.y(), along_w.x(), 0.0);
+        if (lidar::translationInformationShare(H, along_w) <
+            config.lidar.along_track_corridor_ratio * lidar::translationInformationShare(H, left_w)) {
+          Eigen::Matrix3d R_w_track;  // columns: along, left, up (W)
+          R_w_track << along_w, left_w, Eigen::Vector3d::UnitZ();
+          const auto J = lidar::marginalRows(H, R_w_track, T_init.rotation(), kKeepAllButAlong, 1.0);
+          lidar_factors.clear();
+          if (J) lidar_factors.push_back(linearPosePrior("lidar_without_along", X(k), T_init, *J));
+          ++stats.along_withheld_frames;
+          scan.along_withheld = true;
+        }
       }
     }
   } else {

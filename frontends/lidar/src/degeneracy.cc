@@ -88,8 +88,7 @@ void PoseInformation::addPlanePoint(const Eigen::Vector3d& n_w, const Eigen::Mat
   ++rows_;
 }
 
-bool PoseInformation::addFactor(const Factor& f, const double* const* parameters, int block,
-                                Weighting weighting) {
+bool PoseInformation::addFactor(const Factor& f, const double* const* parameters, int block) {
   if (block < 0 || block >= f.numBlocks() || f.tangentDim(block) != 6) return false;
   const int m = f.residualDim();
   Eigen::VectorXd r(m);
@@ -98,13 +97,7 @@ bool PoseInformation::addFactor(const Factor& f, const double* const* parameters
   J[std::size_t(block)].resize(m, 6);
   jac[std::size_t(block)] = J[std::size_t(block)].data();
   if (!f.evaluateWhitened(parameters, r.data(), jac.data())) return false;
-  Eigen::Matrix<double, Eigen::Dynamic, 6> Jb = J[std::size_t(block)];
-  if (weighting == Weighting::kRobust && f.robust()) {
-    double rho[3];
-    f.robust()->evaluate(r.squaredNorm(), rho);
-    if (!(rho[1] >= 0.0) || !std::isfinite(rho[1])) return false;
-    Jb *= std::sqrt(rho[1]);
-  }
+  const Eigen::Matrix<double, Eigen::Dynamic, 6> Jb = J[std::size_t(block)];
   addJacobian(Jb);
   return true;
 }

@@ -403,34 +403,3 @@ TEST_CASE("the translation information share along an axis is what the normals f
                   std::invalid_argument);
 }
 
-// PoseInformation::Weighting::kRobust: a plane factor with a Huber kernel of scale k (whitened)
-// adds its rows unchanged while |r| <= k and times sqrt(k / |r|) beyond (Huber: rho'(s) =
-// k / sqrt(s) for s > k^2), what an iteratively reweighted solve gives it; without a kernel the
-// two weightings agree.
-TEST_CASE("robust-weighted pose information scales each factor's rows by its kernel's weight", "[lidar][degeneracy]") {
-  Eigen::Isometry3d T_w_b = Eigen::Isometry3d::Identity();
-  T_w_b.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.3, 0.2, 1.0).normalized()).toRotationMatrix();
-  T_w_b.translation() = Eigen::Vector3d(5.0, -2.0, 1.0);
-  const Eigen::Matrix<double, 7, 1> x = (Eigen::Matrix<double, 7, 1>() << T_w_b.translation(),
-                                         Eigen::Quaterniond(T_w_b.linear()).coeffs()).finished();
-  const double* params[1] = {x.data()};
-  const double sigma = 0.05, k = 2.0;  // Huber at 2 sigma (0.1 m)
-  const Eigen::Vector3d p_l(10.0, 1.0, -0.5), n_w = Eigen::Vector3d(0.6, 0.0, 0.8);
-  const Eigen::Vector3d p_w = T_w_b * p_l;  // T_b_l = identity
-  for (const double offset_m : {0.0, 0.05, 0.3, 1.0}) {
-    INFO("point " << offset_m << " m off its plane");
-    const double d_w = -n_w.dot(p_w) + offset_m;  // residual n.p + d = offset
-    const factors::LidarPlaneFactor robust(X(0), p_l, n_w, d_w, Eigen::Isometry3d::Identity(),
-                                           NoiseModel::isotropic(1, sigma), RobustKernel::huber(k));
-    const factors::LidarPlaneFactor plain(X(0), p_l, n_w, d_w, Eigen::Isometry3d::Identity(),
-                                          NoiseModel::isotropic(1, sigma));
-    PoseInformation w, rw, plain_rw;
-    REQUIRE(w.addFactor(robust, params, 0));
-    REQUIRE(rw.addFactor(robust, params, 0, PoseInformation::Weighting::kRobust));
-    REQUIRE(plain_rw.addFactor(plain, params, 0, PoseInformation::Weighting::kRobust));
-    const double r = offset_m / sigma;
-    const double weight = std::abs(r) <= k ? 1.0 : k / std::abs(r);
-    CHECK((rw.matrix() - weight * w.matrix()).norm() < 1e-12 * w.matrix().norm());
-    CHECK((plain_rw.matrix() - w.matrix()).norm() == 0.0);
-  }
-}

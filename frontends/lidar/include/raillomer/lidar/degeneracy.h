@@ -117,14 +117,9 @@ class PoseInformation {
   // p_b the point in B (paper eq. 11 Jacobian: [n^T, -n^T R_w_b [p_b]x]), weight 1/sigma^2.
   void addPlanePoint(const Eigen::Vector3d& n_w, const Eigen::Matrix3d& R_w_b, const Eigen::Vector3d& p_b,
                      double weight = 1.0);
-  // kWhitened: the whitened rows J. kRobust: times sqrt(rho'(|r|^2)) of the factor's robust
-  // kernel at these parameters (the weight an iteratively reweighted solve gives it there), so a
-  // residual the kernel down-weights adds less; the same as kWhitened without a kernel.
-  enum class Weighting { kWhitened, kRobust };
-  // Evaluates f at `parameters` and adds the rows of block `block`, weighted as above; false if
-  // it cannot evaluate, the block's tangent is not 6-D, or the kernel's weight is not finite.
-  bool addFactor(const Factor& f, const double* const* parameters, int block,
-                 Weighting weighting = Weighting::kWhitened);
+  // Evaluates f at `parameters` (whitened, no robust kernel) and adds the rows of block
+  // `block`; false if it cannot evaluate or the block's tangent is not 6-D.
+  bool addFactor(const Factor& f, const double* const* parameters, int block);
   // Every factor involving `pose`, evaluated at `values`; returns how many were added.
   std::size_t addFactors(const std::vector<std::shared_ptr<Factor>>& factors, Key pose, const Values& values);
 
