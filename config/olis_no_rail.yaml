@@ -99,6 +99,7 @@ lidar:
     range_jump_ratio: 0.1
     grazing_spacing_ratio: 5.0
     depth_edges_are_edges: false       # the near side of a range jump is a silhouette that moves with the viewpoint: it pulls scan-to-map registration back towards the map (ratio 0.9857 -> 0.9952 of the true motion on sim-test-tunnel; docs/olis.md)
+    thin_max_width_m: 0.0        # masts, poles, wires as edges (lidar/features.h); 0 = off
     edge_min_residual_m: 0.06
     plane_max_residual_m: 0.03
     spatial_neighbours: 20

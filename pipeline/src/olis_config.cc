@@ -42,6 +42,7 @@ void readFeatures(YamlSection s, lidar::FeatureConfig* c) {
   c->range_jump_ratio = s.positive("range_jump_ratio", "ratio");
   c->grazing_spacing_ratio = s.positive("grazing_spacing_ratio", "ratio");
   c->depth_edges_are_edges = s.boolean("depth_edges_are_edges");
+  c->thin_max_width_m = s.nonNegative("thin_max_width_m", "m; 0 = off");
   c->edge_min_residual_m = s.positive("edge_min_residual_m", "m");
   c->plane_max_residual_m = s.positive("plane_max_residual_m", "m");
   c->spatial_neighbours = s.integer("spatial_neighbours", "an integer >= 5", 5);

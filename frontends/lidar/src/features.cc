@@ -71,6 +71,7 @@ struct FeatureWorkspace::Buffers {
   std::vector<std::uint8_t> kl, kr;
   std::vector<float> rough;
   std::vector<char> edge_ok;
+  std::vector<std::pair<std::uint32_t, Eigen::Vector3f>> thin_axis;  // thin structure: point index, on its axis
   // selectPerRegion
   std::vector<float> az, el;            // per point: tan(azimuth) (or azimuth), tan(elevation)
   std::vector<float> az_edges, el_edges;  // FoV slice edges in the same coordinates
@@ -248,6 +249,9 @@ void FeatureConfig::validate(const std::string& source, const std::string& p) co
   requireAtLeast(max_planes_per_region, 0, source, p + ".max_planes_per_region");
   requirePositive(edge_leaf_m, source, p + ".edge_leaf_m");
   requirePositive(plane_leaf_m, source, p + ".plane_leaf_m");
+  if (!(std::isfinite(thin_max_width_m) && thin_max_width_m >= 0.0))
+    throw ConfigError(source, 0, p + ".thin_max_width_m", "a finite width >= 0 m (0 = off)",
+                      std::to_string(thin_max_width_m));
 }
 
 namespace {
@@ -441,6 +445,43 @@ void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* 
     stats.grazing += counts[c].grazing;
     stats.no_neighbourhood += counts[c].no_neighbourhood;
   }
+  // Thin structures: a whole segment no wider than thin_max_width_m standing free at both ends
+  // (a missed return or a farther surface beyond each end) is a mast, pole or wire crossed by
+  // the beam. Its middle point, moved onto the structure's axis, is the same point of the
+  // structure from any viewpoint: unlike a wide object's silhouette it is an edge
+  // (lidar/features.h). The moved points are applied to the sequence by extractFeatures.
+  buf->thin_axis.clear();
+  if (config.thin_max_width_m > 0.0) {
+    const double w2 = config.thin_max_width_m * config.thin_max_width_m;
+    // End i of a segment is free on the side of the pair (i, j): no return in the slots between
+    // (slot gap), or a range jump to a farther point. A nearer point there would hide part of
+    // the structure (its far side of a depth edge): not free. That is the whole occlusion test:
+    // the kOccluded marks reach min_half_window points past a jump, across segment ends.
+    const auto freeEnd = [&](std::size_t pair_index, std::size_t i, std::size_t j) {
+      const std::uint8_t bits = pair[pair_index];
+      if (!(bits & kPairSlotOk)) return true;
+      return (bits & kPairAngleOk) && (bits & kPairJump) && r[j] > r[i];
+    };
+    for (std::size_t b = 0; b < n; b = std::size_t(seg_end[b]) + 1) {
+      const std::size_t e = seg_end[b];
+      if (b == 0 || e + 1 >= n) continue;  // a laser's first or last point: its far side is unseen
+      if (double((p[e] - p[b]).squaredNorm()) > w2) continue;
+      if (!freeEnd(b - 1, b, b - 1) || !freeEnd(e, e, e + 1)) continue;
+      const std::size_t m = (b + e) / 2;
+      rough[m] = std::numeric_limits<float>::max();
+      edge_ok[m] = 1;
+      ++stats.thin;
+      // The point the beam hit is on the near surface; the axis is half the structure's depth
+      // farther along the beam. The depth is taken as the crossing's width: exact for a round
+      // pole, and for a square mast face-on or across its diagonal (0.15 and 0.21 m for 0.3 m).
+      // The width is the n points' extent over n - 1 beam steps, scaled to n steps (each return
+      // stands for a beam step of the silhouette). A single return (a wire) is not resolved:
+      // width 0, no push.
+      const std::size_t count = e - b + 1;
+      const double width = count >= 2 ? double((p[e] - p[b]).norm()) * double(count) / double(count - 1) : 0.0;
+      buf->thin_axis.emplace_back(std::uint32_t(m), p[m] + (0.5 * width * dir[m]).cast<float>());
+    }
+  }
   // Edge candidates: local maxima of roughness over their own window (a crease lifts the
   // roughness of every window that contains it; the peak is the window centred on it).
   forPieces(pool, n, [&](std::size_t lo, std::size_t hi, std::size_t) {
@@ -541,6 +582,7 @@ FeatureSet extractFeatures(const PreprocessedFrame& frame, const FeatureConfig& 
   if (config.method == FeatureMethod::kSequence) {
     perLineSequence(frame, config, &buf);  // pts: the points in sequence order
     sequenceScores(pts, buf.slot.data(), config, &buf, &out.stats, pool);
+    for (const auto& t : buf.thin_axis) pts[t.first] = t.second;
     const std::size_t k = std::size_t(config.min_half_window);
     selectPerRegion(pts, buf.rough, buf.edge_ok, config.edge_min_residual_m, config.plane_max_residual_m, config,
                     [&](std::uint32_t i, std::vector<char>* taken) {

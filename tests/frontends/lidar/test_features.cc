@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <future>
 #include <thread>
+#include <vector>
 
 #include "raillomer/graph/errors.h"
 #include "raillomer/graph/thread_pool.h"
@@ -132,6 +133,89 @@ TEST_CASE("a pole in front of a wall: edges on its silhouette, none in its shado
   CHECK(extractFeatures(pre, cfg).edges_l.size() < f.edges_l.size());
 }
 
+TEST_CASE("thin structures give edges on their axes, wide silhouettes none", "[lidar][features]") {
+  // A catenary-like scene: masts (radius 0.15 m) at 20 and 35 m, a contact wire (radius 6 mm)
+  // 3 m up along the line of sight, and a wide pillar (radius 1.5 m), in front of the ground
+  // below the horizon and of the sky (missed returns) above it.
+  lt::Scene s;
+  s.parts.push_back(std::make_shared<lt::Plane>(Eigen::Vector3d::UnitZ(), 2.0));  // ground 2 m below
+  const std::vector<Eigen::Vector2d> masts = {{20.0, 2.0}, {35.0, -3.0}};
+  for (const auto& m : masts)
+    s.parts.push_back(std::make_shared<lt::Cylinder>(Eigen::Vector3d(m.x(), m.y(), 0.0), Eigen::Vector3d::UnitZ(), 0.15, false));
+  const Eigen::Vector2d pillar(25.0, 8.0);
+  s.parts.push_back(std::make_shared<lt::Cylinder>(Eigen::Vector3d(pillar.x(), pillar.y(), 0.0), Eigen::Vector3d::UnitZ(), 1.5, false));
+  const double wire_y = 0.5, wire_z = 3.0;
+  s.parts.push_back(std::make_shared<lt::Cylinder>(Eigen::Vector3d(0.0, wire_y, wire_z), Eigen::Vector3d::UnitX(), 0.02, false));
+  const PreprocessedFrame pre = scanOf(s, 0.02);
+  FeatureConfig cfg = lt::featureConfig();
+  cfg.depth_edges_are_edges = false;
+  struct Tally {
+    std::size_t mast = 0, mast_above_foot = 0, wire = 0, pillar = 0, total = 0;
+    std::vector<double> mast_radial;  // distance of the mast edges (above the foot) from the axis, m
+  };
+  const auto tally = [&](const FeatureSet& f) {
+    Tally t;
+    t.total = f.edges_l.size();
+    for (const auto& e : f.edges_l) {
+      const Eigen::Vector2d h(double(e.x()), double(e.y()));
+      for (const auto& m : masts) {
+        const bool on = (h - m).norm() < 0.15 + 0.1;  // within half a 0.2 m edge leaf of the surface
+        t.mast += on;
+        const bool above_foot = on && e.z() > -1.5f;  // the foot's crease with the ground is an edge anyway
+        t.mast_above_foot += above_foot;
+        if (above_foot) t.mast_radial.push_back((h - m).norm());
+      }
+      t.wire += std::hypot(double(e.y()) - wire_y, double(e.z()) - wire_z) < 0.02 + 0.1;
+      t.pillar += (h - pillar).norm() < 1.5 + 0.3;  // on it or inside (where a "thin" push would take it)
+    }
+    return t;
+  };
+  const FeatureSet f_off = extractFeatures(pre, cfg);
+  const Tally off = tally(f_off);
+  cfg.thin_max_width_m = 0.5;
+  const FeatureSet f_on = extractFeatures(pre, cfg);
+  const Tally on = tally(f_on);
+  WARN("edges on masts (above the foot) / wire / pillar of all: off " << off.mast << " (" << off.mast_above_foot
+       << ") / " << off.wire << " / " << off.pillar << " of " << off.total << ", on " << on.mast << " ("
+       << on.mast_above_foot << ") / " << on.wire << " / " << on.pillar << " of " << on.total << "; thin segments "
+       << f_on.stats.thin);
+  CHECK(f_off.stats.thin == 0u);
+  // Off, a mast's crossing (3-6 beams at 20-35 m) is too short for the window: no edge on it
+  // above the foot, none on the wire.
+  CHECK(off.mast_above_foot == 0u);
+  CHECK(off.wire == 0u);
+  // On, both masts and the wire give edges; every added edge lies on a thin structure, none
+  // on the pillar's silhouette (3 m wide: its segments exceed the width).
+  CHECK(on.mast_above_foot >= 10u);
+  CHECK(on.wire >= 2u);  // of the wire's 4 crossings, 2 run along it for 0.7 and 1.1 m: too wide
+  CHECK(on.pillar == off.pillar);
+  // On the axis, not on the surface the beam hit: the middle point is pushed along its beam by
+  // half the crossing's width (n points over n - 1 steps). The surface is 0.15 m from the axis;
+  // the median edge (a voxel centroid) comes within half of that: the width is read to about a
+  // beam step (0.24 deg: 0.08 m at 20 m, 0.15 m at 35 m, half of it in the push).
+  std::vector<double> radial = on.mast_radial;
+  REQUIRE(!radial.empty());
+  std::nth_element(radial.begin(), radial.begin() + std::ptrdiff_t(radial.size() / 2), radial.end());
+  const double median_radial = radial[radial.size() / 2];
+  WARN("median distance of the mast edges from the axis " << median_radial << " m");
+  CHECK(median_radial < 0.075);
+  CHECK(on.total - on.mast - on.wire <= off.total - off.mast - off.wire);
+  // The moved points go through a reused workspace and a pool unchanged.
+  {
+    FeatureWorkspace ws;
+    ThreadPool pool2(2);
+    (void)extractFeatures(scanOf(lt::boxRoom(), 0.02), cfg, &ws);
+    const FeatureSet again = extractFeatures(pre, cfg, &ws, &pool2);
+    CHECK(again.edges_l == f_on.edges_l);
+    CHECK(again.planes_l == f_on.planes_l);
+    CHECK(again.stats.thin == f_on.stats.thin);
+  }
+  // The width is what keeps the pillar out: at 4 m its crossings count as thin too.
+  FeatureConfig wide = cfg;
+  wide.thin_max_width_m = 4.0;
+  CHECK(tally(extractFeatures(pre, wide)).pillar > on.pillar);
+}
+
 TEST_CASE("grazing returns are flagged on a far floor, not on a facing wall", "[lidar][features]") {
   lt::Scene floor;
   floor.parts.push_back(std::make_shared<lt::Plane>(Eigen::Vector3d::UnitZ(), 0.6));  // 0.6 m below
@@ -184,6 +268,14 @@ TEST_CASE("feature config errors name the key", "[lidar][features]") {
   c = lt::featureConfig();
   c.max_half_window = 1;
   CHECK_THROWS_AS(c.validate(), ConfigError);
+  c = lt::featureConfig();
+  c.thin_max_width_m = -0.1;
+  try {
+    c.validate("est.yaml", "lidar.features");
+    FAIL("expected ConfigError");
+  } catch (const ConfigError& e) {
+    CHECK(e.key() == "lidar.features.thin_max_width_m");
+  }
   CHECK_NOTHROW(lt::featureConfig().validate());
 }
 

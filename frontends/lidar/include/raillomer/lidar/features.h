@@ -30,6 +30,10 @@
 //     residual in metres compare directly with the noise: planes below plane_max_residual_m,
 //     edges (creases: two planes in one window) above edge_min_residual_m.
 //     Near-side points at a depth edge (a mast's silhouette) are edges if depth_edges_are_edges.
+//     A thin structure (mast, pole, wire: a whole segment at most thin_max_width_m wide, free
+//     at both ends) gives its middle point, moved onto the structure's axis, as an edge when
+//     thin_max_width_m > 0. Its segment is too short for the window, so without this a mast
+//     seen beyond a few metres gives no feature at all.
 //  5. Selection with spread: the field of view is cut into region_azimuth_bins x
 //     region_elevation_bins cells; in each cell the roughest candidates above
 //     edge_min_residual_m become edges (at most max_edges_per_region, none within
@@ -95,6 +99,16 @@ struct FeatureConfig {
   double grazing_spacing_ratio = 5.0;
   // Near side of a depth edge (silhouette of a mast, pole, platform edge) counts as an edge.
   bool depth_edges_are_edges = true;
+  // m. Thin structures (masts, poles, wires): a whole segment whose end points are at most this
+  // far apart, free at both ends (a missed return or a farther surface beyond each), gives its
+  // middle point as an edge, whatever depth_edges_are_edges says, moved along its beam by half
+  // the crossing's width onto the structure's axis. The axis is the same line from every
+  // viewpoint, where the surface point the beam hits turns with the viewpoint (a 0.3 m mast's
+  // front face from far, its side face from near: a bias of up to 0.15 m that pulled the
+  // registration; benchmarks/RESULTS.md) and a wide object's silhouette slides over it.
+  // 0 = off; kSequence only. 0.5 m: a 0.3 m catenary mast seen across its diagonal (0.42 m), not a
+  // sign or a wall.
+  double thin_max_width_m = 0.0;
 
   // --- both methods: roughness thresholds (m, RMS residual of one plane) ---
   // Edges above 0.06 m = 3 sigma of the Horizon's 2 cm range noise (the RMS of pure noise over
@@ -125,6 +139,7 @@ struct FeatureStats {
   std::size_t occluded = 0;        // far side of a depth edge
   std::size_t grazing = 0;         // beam nearly parallel to the surface
   std::size_t no_neighbourhood = 0;  // too close to a segment end / too sparse for k-NN
+  std::size_t thin = 0;            // kSequence: thin-structure segments (thin_max_width_m)
   std::size_t edge_candidates = 0;  // above the edge threshold and a local roughness peak
   std::size_t plane_candidates = 0;
   std::size_t edges_selected = 0;  // before voxel down-sampling
