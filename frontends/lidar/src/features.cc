@@ -464,7 +464,9 @@ void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* 
     };
     for (std::size_t b = 0; b < n; b = std::size_t(seg_end[b]) + 1) {
       const std::size_t e = seg_end[b];
-      if (b == 0 || e + 1 >= n) continue;  // a laser's first or last point: its far side is unseen
+      // The sequence's first and last points have an unseen side. (The first point of a later laser
+      // follows the slot gap perLineSequence leaves between lasers, so it counts as free.)
+      if (b == 0 || e + 1 >= n) continue;
       if (double((p[e] - p[b]).squaredNorm()) > w2) continue;
       if (!freeEnd(b - 1, b, b - 1) || !freeEnd(e, e, e + 1)) continue;
       const std::size_t m = (b + e) / 2;

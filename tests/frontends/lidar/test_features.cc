@@ -134,9 +134,10 @@ TEST_CASE("a pole in front of a wall: edges on its silhouette, none in its shado
 }
 
 TEST_CASE("thin structures give edges on their axes, wide silhouettes none", "[lidar][features]") {
-  // A catenary-like scene: masts (radius 0.15 m) at 20 and 35 m, a contact wire (radius 6 mm)
-  // 3 m up along the line of sight, and a wide pillar (radius 1.5 m), in front of the ground
-  // below the horizon and of the sky (missed returns) above it.
+  // A catenary-like scene: masts (radius 0.15 m) at 20 and 35 m, a cable (radius 20 mm: this
+  // rosette's 24000 beams return 4 points from a 6 mm wire) 3 m up along the line of sight,
+  // and a wide pillar (radius 1.5 m), in front of the ground below the horizon and of the sky
+  // (missed returns) above it.
   lt::Scene s;
   s.parts.push_back(std::make_shared<lt::Plane>(Eigen::Vector3d::UnitZ(), 2.0));  // ground 2 m below
   const std::vector<Eigen::Vector2d> masts = {{20.0, 2.0}, {35.0, -3.0}};
@@ -180,14 +181,14 @@ TEST_CASE("thin structures give edges on their axes, wide silhouettes none", "[l
        << on.mast_above_foot << ") / " << on.wire << " / " << on.pillar << " of " << on.total << "; thin segments "
        << f_on.stats.thin);
   CHECK(f_off.stats.thin == 0u);
-  // Off, a mast's crossing (3-6 beams at 20-35 m) is too short for the window: no edge on it
-  // above the foot, none on the wire.
+  // Off, a mast's crossing (a few beams at 20-35 m) is too short for the window: no edge on it
+  // above the foot, none on the cable.
   CHECK(off.mast_above_foot == 0u);
   CHECK(off.wire == 0u);
-  // On, both masts and the wire give edges; every added edge lies on a thin structure, none
+  // On, both masts and the cable give edges; every added edge lies on a thin structure, none
   // on the pillar's silhouette (3 m wide: its segments exceed the width).
   CHECK(on.mast_above_foot >= 10u);
-  CHECK(on.wire >= 2u);  // of the wire's 4 crossings, 2 run along it for 0.7 and 1.1 m: too wide
+  CHECK(on.wire >= 2u);  // of the cable's 4 crossings, 2 run along it for 0.7 and 1.1 m: too wide
   CHECK(on.pillar == off.pillar);
   // On the axis, not on the surface the beam hit: the middle point is pushed along its beam by
   // half the crossing's width (n points over n - 1 steps). The surface is 0.15 m from the axis;
