@@ -467,7 +467,8 @@ void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* 
       // The sequence's first and last points have an unseen side. (The first point of a later laser
       // follows the slot gap perLineSequence leaves between lasers, so it counts as free.)
       if (b == 0 || e + 1 >= n) continue;
-      if (double((p[e] - p[b]).squaredNorm()) > w2) continue;
+      const float extent2 = (p[e] - p[b]).squaredNorm();
+      if (double(extent2) > w2) continue;
       if (!freeEnd(b - 1, b, b - 1) || !freeEnd(e, e, e + 1)) continue;
       const std::size_t m = (b + e) / 2;
       rough[m] = std::numeric_limits<float>::max();
@@ -480,7 +481,7 @@ void sequenceScores(const std::vector<Eigen::Vector3f>& p, const std::uint32_t* 
       // stands for a beam step of the silhouette). A single return (a wire) is not resolved:
       // width 0, no push.
       const std::size_t count = e - b + 1;
-      const double width = count >= 2 ? double((p[e] - p[b]).norm()) * double(count) / double(count - 1) : 0.0;
+      const double width = count >= 2 ? double(std::sqrt(extent2)) * double(count) / double(count - 1) : 0.0;
       buf->thin_axis.emplace_back(std::uint32_t(m), p[m] + (0.5 * width * dir[m]).cast<float>());
     }
   }
