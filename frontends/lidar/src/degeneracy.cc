@@ -134,6 +134,14 @@ double translationInformationShare(const Matrix6d& H, const Eigen::Vector3d& u_w
   return std::clamp(u.dot(Htt * u) / trace, 0.0, 1.0);
 }
 
+bool isCorridor(const Matrix6d& H, const Eigen::Vector3d& forward_w, double ratio) {
+  const Eigen::Vector3d horizontal_w(forward_w.x(), forward_w.y(), 0.0);
+  if (!(ratio > 0.0) || !horizontal_w.allFinite() || !(horizontal_w.norm() > 1e-9)) return false;
+  const Eigen::Vector3d along_w = horizontal_w.normalized();
+  const Eigen::Vector3d left_w(-along_w.y(), along_w.x(), 0.0);
+  return translationInformationShare(H, along_w) < ratio * translationInformationShare(H, left_w);
+}
+
 std::optional<Eigen::MatrixXd> marginalRows(const Matrix6d& H, const Eigen::Matrix3d& R_w_a,
                                             const Eigen::Matrix3d& R_w_b, const std::array<bool, 6>& keep_a,
                                             double share) {

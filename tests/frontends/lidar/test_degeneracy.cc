@@ -403,3 +403,31 @@ TEST_CASE("the translation information share along an axis is what the normals f
                   std::invalid_argument);
 }
 
+
+// lidar::isCorridor: the along-track share against the horizontal share across, whatever the
+// forward axis's tilt and length.
+TEST_CASE("a tunnel is a corridor along its axis, a box room along none of its axes", "[lidar][degeneracy]") {
+  PoseInformation tunnel, room;
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  for (const PlaneObs& o : planeObservations(lt::tunnel(true))) tunnel.addPlanePoint(o.n, I, o.p);
+  for (const PlaneObs& o : planeObservations(lt::boxRoom())) room.addPlanePoint(o.n, I, o.p);
+  const double along = translationInformationShare(tunnel.matrix(), Eigen::Vector3d::UnitX());
+  const double across = translationInformationShare(tunnel.matrix(), Eigen::Vector3d::UnitY());
+  INFO("tunnel: along " << along << ", across " << across);
+  // The test's own threshold, just above and below the tunnel's ratio.
+  const double ratio = along / across;
+  CHECK(isCorridor(tunnel.matrix(), Eigen::Vector3d::UnitX(), 1.01 * ratio));
+  CHECK_FALSE(isCorridor(tunnel.matrix(), Eigen::Vector3d::UnitX(), 0.99 * ratio));
+  // The shipped 0.1 (config/olis.yaml): along its axis, pitched 5 deg, either way, any length.
+  CHECK(isCorridor(tunnel.matrix(), Eigen::Vector3d::UnitX(), 0.1));
+  CHECK(isCorridor(tunnel.matrix(), -3.0 * Eigen::Vector3d(std::cos(0.087), 0.0, std::sin(0.087)), 0.1));
+  // Across the tunnel: its axis is the "across" then.
+  CHECK_FALSE(isCorridor(tunnel.matrix(), Eigen::Vector3d::UnitY(), 0.1));
+  for (const Eigen::Vector3d& f : {Eigen::Vector3d::UnitX().eval(), Eigen::Vector3d::UnitY().eval(),
+                                   Eigen::Vector3d(1.0, 1.0, 0.0)})
+    CHECK_FALSE(isCorridor(room.matrix(), f, 0.1));
+  // Off at ratio 0, and no horizontal direction to judge.
+  CHECK_FALSE(isCorridor(tunnel.matrix(), Eigen::Vector3d::UnitX(), 0.0));
+  CHECK_FALSE(isCorridor(tunnel.matrix(), Eigen::Vector3d::UnitZ(), 0.1));
+  CHECK_FALSE(isCorridor(tunnel.matrix(), Eigen::Vector3d(NAN, 0.0, 0.0), 0.1));
+}

@@ -108,6 +108,12 @@ std::optional<Eigen::MatrixXd> marginalRows(const Matrix6d& H, const Eigen::Matr
 // vector (it is normalised).
 double translationInformationShare(const Matrix6d& H, const Eigen::Vector3d& u_w);
 
+// A corridor: H's translation information along the track (the horizontal part of forward_w, W's
+// z up) less than `ratio` times that across it (horizontal, left of it), by
+// translationInformationShare. Tunnel walls give ~0.01 along and ~0.7 across; open country's bed
+// faces up, both small. False when forward_w has no horizontal part or ratio <= 0.
+bool isCorridor(const Matrix6d& H, const Eigen::Vector3d& forward_w, double ratio);
+
 // Accumulates H = sum J^T J of the 6-DoF pose block.
 class PoseInformation {
  public:
