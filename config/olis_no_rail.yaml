@@ -58,10 +58,13 @@ init:
     odom_scale: 0.05             # wheel wear / diameter: a few percent
 
 keyframes:
-  min_translation_m: 1.0         # new map keyframe after 1 m of travel ...
+  min_translation_m: 2.0         # new map keyframe after 2 m of travel ... (1 m: the heading followed the z
+                                 # gyro bias, sim-ch-long 0.16 %; RESULTS, "Corridors")
   min_rotation_deg: 2.0          # ... or 2 deg of turn since the last one
   rest_interval_s: 0.0           # standing: a frame every N s joins the map at the last keyframe's pose; off:
                                  # 0.5 fixed the start's registrations but sent sim-hq-long off (RESULTS, OLIS)
+  dense_min_translation_m: 1.0   # after 1 m in a corridor frame (lidar.along_track_corridor_ratio; 2 m cost the
+                                 # tunnels) and while the local map fills (the start); 0 = min_translation_m
 
 map:
   local_map:
@@ -99,7 +102,7 @@ lidar:
     range_jump_ratio: 0.1
     grazing_spacing_ratio: 5.0
     depth_edges_are_edges: false       # the near side of a range jump is a silhouette that moves with the viewpoint: it pulls scan-to-map registration back towards the map (ratio 0.9857 -> 0.9952 of the true motion on sim-test-tunnel; docs/olis.md)
-    thin_max_width_m: 0.0        # masts, poles, wires as edges (lidar/features.h); 0 = off
+    thin_max_width_m: 0.5        # masts, poles, wires as edges on their axes (lidar/features.h); 0 = off
     edge_min_residual_m: 0.06
     plane_max_residual_m: 0.03
     spatial_neighbours: 20
@@ -153,12 +156,13 @@ lidar:
   vertical_information_fraction: 0  # 1 = off; g < 1: the frame's LiDAR factors keep g of their height and tilt
                                  # information (0: none, no factors), a pose prior gives the rest back along x, y
                                  # and yaw, and the state starts at the predicted height and tilt (olis_config.h)
-  vertical_information_when: receding  # always | receding: while the LiDAR moves against its view axis (looks
-                                 # back at the passed track: sim-hq-long climbed 3.7 mrad; forward 0.1 mrad)
+  vertical_information_when: outside_corridors  # always | receding | outside_corridors: in every frame whose
+                                 # registration is not a corridor's (along_track_corridor_ratio): with the thin
+                                 # edges open country climbs, the tunnels' walls hold the height (olis_config.h)
   receding_min_speed_mps: 0.2    # receding: faster than this along -x of L (1.0 left the start's slow frames to the LiDAR)
   grazing_fallback_incidence_deg: 4  # a failed registration is tried once more with planes down to 4 deg (0 = off):
                                  # open country's ground 13-26 m ahead (RESULTS: sim-hq-long 0.326 -> 0.191 %)
-  along_track_corridor_ratio: 0  # 0 = off; r > 0: a frame whose LiDAR factors hold less than r times as much
+  along_track_corridor_ratio: 0.1  # 0 = off; r > 0: a frame whose LiDAR factors hold less than r times as much
                                  # translation information along the track as across it (a corridor: tunnel walls)
                                  # gives the window none of the along-track part (olis_config.h)
   max_edge_factors: 40           # LiDAR factors per frame kept in the window (evenly subsampled)
@@ -173,9 +177,8 @@ lidar:
     rotation_length_scale_m: 10  # rotation rows compared at a 10 m lever (typical feature range)
 
 straight_track:                  # heading constraint along straights (pipeline/straight_track.h; not in the paper)
-  enabled: false                 # true: each state on a recognised straight gets a HeadingFactor at the entry
-                                 # heading. Off, as on it takes sim-hq-long 0.160 -> 0.119 % but sim-hq-short 0.052 ->
-                                 # 0.072 % (RESULTS, "The straight-track heading constraint")
+  enabled: true                  # each state on a recognised straight gets a HeadingFactor at the entry heading
+                                 # (sim-hq-long 0.31 -> 0.05 %; RESULTS, "Corridors")
   window_m: 100                  # the gyro's heading spans <= max_span_rad over the last 100 m to enter / stay:
   max_span_rad: 0.002            # R = 7000 m turns 14 mrad per 100 m, a straight 1.2 mrad (noise + 18 deg/h
                                  # at 11 m/s); the true heading is <= 2 mrad off when a transition ends it
@@ -186,6 +189,8 @@ straight_track:                  # heading constraint along straights (pipeline/
   sigma_rad: 0.002               # yaw of the car body on a straight: lateral irregularity 0.8 mm rms over
                                  # 10-120 m (<= 0.5 mrad) and sway, with margin
   huber_scale: 3.0               # whitened residual beyond 3 sigma is down-weighted
+  in_corridors: false            # no factor on a corridor frame (lidar.along_track_corridor_ratio): the walls
+                                 # hold the heading (sim-ch-tunnel 0.104 -> 0.065 %; RESULTS, "Corridors")
 
 rail:
   sigma_scale: 2.0               # x the detection's suggested sigma (suspension roll, irregularities)

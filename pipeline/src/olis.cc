@@ -101,6 +101,7 @@ struct ImuOdoSample {
 struct StateInfo {
   double t = 0.0;
   bool keyframe = false;
+  bool corridor = false;  // the frame's registration information is a corridor's
   // For the output map (keyframes only): deskewed points in L(t) and their intensities.
   std::vector<Eigen::Vector3f> points_l;
   std::vector<float> intensity;
@@ -646,7 +647,8 @@ void Olis::Impl::keyframeAndMap(std::uint64_t k, const LidarResult& lr) {
   if (k != 0) {
     const Eigen::Isometry3d d = last_keyframe_pose.inverse() * T_w_b;
     const double angle = Eigen::AngleAxisd(d.rotation()).angle();
-    si.keyframe = d.translation().norm() > config.keyframes.min_translation_m ||
+    si.keyframe = d.translation().norm() > config.keyframes.minTranslation(si.corridor, local_map.numKeyframes(),
+                                                                           config.map.local_map.max_keyframes) ||
                   angle > config.keyframes.min_rotation_deg * kDegToRad;
     if (!si.keyframe && stands && si.t - last_keyframe_t > config.keyframes.rest_interval_s - kSameTimeS) {
       si.keyframe = true;
@@ -767,9 +769,9 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
   Eigen::Isometry3d T_init = T_pred;
   // lidar.vertical_information_fraction in this frame (always, or while the LiDAR recedes from
   // what it sees: the predicted velocity along L's x axis; the lever arm's share is negligible).
-  const bool vertical_withheld = config.lidar.verticalFractionApplies(
+  bool vertical_withheld = config.lidar.verticalFractionApplies(
       (T_pred.rotation() * T_b_l.rotation()).transpose() * v_pred);
-  const double vert_g = vertical_withheld ? config.lidar.vertical_information_fraction : 1.0;
+  double vert_g = vertical_withheld ? config.lidar.vertical_information_fraction : 1.0;
   std::vector<FactorPtr> lidar_factors;
   OlisScanReport scan;
   scan.t = t1;
@@ -829,6 +831,17 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       gated_in_a_row = 0;
       const lidar::DegeneracyReport dr = lidar::analyzeDegeneracy(reg.information, config.lidar.degeneracy);
       const bool degenerate = dr.isDegenerate();
+      const bool corridor = lidar::isCorridor(reg.information, reg.T_w_b.rotation() * forward_b,
+                                              config.lidar.along_track_corridor_ratio);
+      info[k].corridor = corridor;
+      scan.corridor = corridor;
+      if (corridor) ++stats.corridor_frames;
+      if (vertical_withheld &&
+          config.lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kOutsideCorridors && corridor) {
+        // lidar.vertical_information_when outside_corridors: walls and roof keep their height and tilt.
+        vertical_withheld = false;
+        vert_g = 1.0;
+      }
       scan.registration = OlisScanReport::Registration::kOk;
       scan.relative_eigenvalues = dr.relative_eigenvalues;
       const std::optional<Eigen::Matrix3d> P_w = positionCovarianceW(reg.information);  // one LDLT for both
@@ -847,6 +860,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       const Eigen::Isometry3d T_reg = updated(delta);
       if (vertical_withheld) {
         ++stats.vertical_withheld_frames;
+        scan.vertical_withheld = true;
         // The LiDAR's height and tilt are not the window's (lidar.vertical_information_fraction):
         // the new state starts there at the IMU/odometer prediction, not at the registration. The
         // window's few damped LM steps hardly move a direction this weakly constrained, so a
@@ -965,10 +979,9 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
         // of sim-ch-tunnel came out worse than without the option: RESULTS).
         const lidar::Matrix6d H = informationAt(lidar_factors, T_init);
         const Eigen::Vector3d fwd_w = T_init.rotation() * forward_b;
-        const Eigen::Vector3d along_w = Eigen::Vector3d(fwd_w.x(), fwd_w.y(), 0.0).normalized();
-        const Eigen::Vector3d left_w(-along_w.y(), along_w.x(), 0.0);
-        if (lidar::translationInformationShare(H, along_w) <
-            config.lidar.along_track_corridor_ratio * lidar::translationInformationShare(H, left_w)) {
+        if (lidar::isCorridor(H, fwd_w, config.lidar.along_track_corridor_ratio)) {
+          const Eigen::Vector3d along_w = Eigen::Vector3d(fwd_w.x(), fwd_w.y(), 0.0).normalized();
+          const Eigen::Vector3d left_w(-along_w.y(), along_w.x(), 0.0);
           Eigen::Matrix3d R_w_track;  // columns: along, left, up (W)
           R_w_track << along_w, left_w, Eigen::Vector3d::UnitZ();
           const auto J = lidar::marginalRows(H, R_w_track, T_init.rotation(), kKeepAllButAlong, 1.0);
@@ -1014,7 +1027,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
     const double ds = (T_pred.translation() - ei.T_w_b.translation()).norm();
     const bool was_on = straight_detector->onStraight();
     const auto ref = straight_detector->update(ds, dpsi, v_pred.norm(), psi_pred, (R_i * ei.gyro_bias).z());
-    if (ref) {
+    if (ref && (config.straight_track.in_corridors || !info[k].corridor)) {
       window->addFactor(std::make_shared<factors::HeadingFactor>(
           X(k), forward_b, *ref, NoiseModel::isotropic(1, config.straight_track.sigma_rad),
           RobustKernel::huber(config.straight_track.huber_scale)));

@@ -248,6 +248,7 @@ OlisConfig loadOlisConfig(const std::string& path) {
     c.keyframes.min_translation_m = s.positive("min_translation_m", "m");
     c.keyframes.min_rotation_deg = s.positive("min_rotation_deg", "deg");
     c.keyframes.rest_interval_s = s.nonNegative("rest_interval_s", "s; 0 = off");
+    c.keyframes.dense_min_translation_m = s.nonNegative("dense_min_translation_m", "m; 0 = min_translation_m");
     s.finish();
   }
   {
@@ -288,9 +289,10 @@ OlisConfig loadOlisConfig(const std::string& path) {
                         "lidar.vertical_information_fraction",
                         "1 (off) while lidar.tilt_information_fraction is below 1 (one of the two at a time)",
                         std::to_string(c.lidar.vertical_information_fraction));
-    const std::string vw = s.string("vertical_information_when", {"always", "receding"});
-    c.lidar.vertical_information_when = vw == "always" ? OlisLidarConfig::VerticalWhen::kAlways
-                                                       : OlisLidarConfig::VerticalWhen::kReceding;
+    const std::string vw = s.string("vertical_information_when", {"always", "receding", "outside_corridors"});
+    c.lidar.vertical_information_when = vw == "always"    ? OlisLidarConfig::VerticalWhen::kAlways
+                                        : vw == "receding" ? OlisLidarConfig::VerticalWhen::kReceding
+                                                           : OlisLidarConfig::VerticalWhen::kOutsideCorridors;
     c.lidar.receding_min_speed_mps = s.positive("receding_min_speed_mps", "m/s");
     c.lidar.grazing_fallback_incidence_deg = s.number(
         "grazing_fallback_incidence_deg", "an angle in [0, 90) deg (0 = off)", 0.0, false, 90.0);
@@ -308,6 +310,12 @@ OlisConfig loadOlisConfig(const std::string& path) {
       throw ConfigError(path, yaml::lineOf(s.child("along_track_corridor_ratio")),
                         "lidar.along_track_corridor_ratio", "a ratio in [0, 1) (0 = off)",
                         std::to_string(c.lidar.along_track_corridor_ratio));
+    if (c.lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kOutsideCorridors &&
+        c.lidar.along_track_corridor_ratio <= 0.0)
+      throw ConfigError(path, yaml::lineOf(s.child("vertical_information_when")), "lidar.vertical_information_when",
+                        "always or receding while lidar.along_track_corridor_ratio is 0 (outside_corridors "
+                        "judges a corridor by that ratio)",
+                        "outside_corridors");
     c.lidar.max_edge_factors = s.integer("max_edge_factors", "an integer >= 0", 0);
     c.lidar.max_plane_factors = s.integer("max_plane_factors", "an integer >= 0", 0);
     {
@@ -348,6 +356,7 @@ OlisConfig loadOlisConfig(const std::string& path) {
     st.max_bias_change_radps = s.positive("max_bias_change_radps", "rad/s");
     st.sigma_rad = s.positive("sigma_rad", "rad");
     st.huber_scale = s.positive("huber_scale", "whitened residual");
+    st.in_corridors = s.boolean("in_corridors");
     if (st.short_window_m > st.window_m)
       throw ConfigError(path, yaml::lineOf(s.child("short_window_m")), "straight_track.short_window_m", "at most window_m",
                         std::to_string(st.short_window_m));

@@ -184,6 +184,7 @@ RegistrationCheckReport checkRegistrationAtTruth(const sim::Scenario& scenario, 
     for (const auto& p : fs.planes_l) planes_l.push_back(p.cast<double>());
     const Eigen::Isometry3d T_true = trajectory.imuPose(t_end);  // the deskew's reference: the frame end
 
+    bool corridor = false;  // the registration's information is a corridor's (OLIS's keyframe spacing)
     if (static_cast<int>(map.numKeyframes()) >= options.min_map_keyframes) {
       FrameRecord r;
       r.t = t_end;
@@ -197,6 +198,8 @@ RegistrationCheckReport checkRegistrationAtTruth(const sim::Scenario& scenario, 
       const lidar::RegistrationResult reg =
           lidar::registerScanToMap(map, edges_l, planes_l, T_true, T_b_l, registration, nullptr, nullptr, &pool);
       r.ok = reg.ok;
+      corridor = reg.ok && lidar::isCorridor(reg.information, reg.T_w_b.rotation() * forward_b,
+                                             config.lidar.along_track_corridor_ratio);
       if (reg.ok) {
         const Eigen::Matrix3d R = T_true.rotation();
         const Eigen::Vector3d dtheta_b =
@@ -220,12 +223,14 @@ RegistrationCheckReport checkRegistrationAtTruth(const sim::Scenario& scenario, 
       records.push_back(r);
     }
 
-    // Keyframes as OLIS takes them: the first frame, then after min_translation_m of travel or
-    // min_rotation_deg of turn since the last one (no keyframes while standing).
+    // Keyframes as OLIS takes them: the first frame, then after min_translation_m of travel
+    // (dense_min_translation_m in a corridor or while the map fills) or min_rotation_deg of turn
+    // since the last one (no keyframes while standing).
     bool keyframe = !have_keyframe;
     if (have_keyframe) {
       const Eigen::Isometry3d d = last_keyframe.inverse() * T_true;
-      keyframe = d.translation().norm() > config.keyframes.min_translation_m ||
+      keyframe = d.translation().norm() > config.keyframes.minTranslation(corridor, static_cast<int>(map.numKeyframes()),
+                                                                          config.map.local_map.max_keyframes) ||
                  Eigen::AngleAxisd(d.rotation()).angle() * kRadToDeg > config.keyframes.min_rotation_deg;
     }
     if (keyframe) {

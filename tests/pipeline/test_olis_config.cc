@@ -94,18 +94,22 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
     CHECK(c->lidar.rotationGateDeg(1000) == 0.5);
     CHECK(c->lidar.tilt_information_fraction == 1.0);
     CHECK(c->lidar.vertical_information_fraction == 0.0);
-    CHECK(c->lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kReceding);
+    // Outside corridors: in every frame until its registration finds a corridor (pipeline/olis.cc),
+    // judged by the along-track ratio.
+    CHECK(c->lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kOutsideCorridors);
     CHECK(c->lidar.receding_min_speed_mps == 0.2);
-    // Receding: only while the LiDAR moves against its view axis (x of L) faster than 0.2 m/s.
     CHECK(c->lidar.verticalFractionApplies(Eigen::Vector3d(-0.3, 0.1, 0.0)));
-    CHECK_FALSE(c->lidar.verticalFractionApplies(Eigen::Vector3d(-0.1, 0.0, 0.0)));
-    CHECK_FALSE(c->lidar.verticalFractionApplies(Eigen::Vector3d(20.0, 0.0, 0.0)));
+    CHECK(c->lidar.verticalFractionApplies(Eigen::Vector3d(20.0, 0.0, 0.0)));
     CHECK(c->lidar.grazing_fallback_incidence_deg == 4.0);
-    CHECK(c->lidar.along_track_corridor_ratio == 0.0);
+    CHECK(c->lidar.along_track_corridor_ratio == 0.1);
+    CHECK(c->lidar.features.thin_max_width_m == 0.5);
+    // Keyframes 2 m apart, 1 m in a corridor.
+    CHECK(c->keyframes.min_translation_m == 2.0);
+    CHECK(c->keyframes.dense_min_translation_m == 1.0);
     CHECK(c->lidar.threads == 2);  // this machine's 2 cores
-    // The straight-track heading constraint ships off, with the thresholds straight_track.h
+    // The straight-track heading constraint ships on, with the thresholds straight_track.h
     // derives.
-    CHECK_FALSE(c->straight_track.enabled);
+    CHECK(c->straight_track.enabled);
     CHECK(c->straight_track.window_m == 100.0);
     CHECK(c->straight_track.max_span_rad == 0.002);
     CHECK(c->straight_track.short_window_m == 30.0);
@@ -186,16 +190,22 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
                     "  vertical_information_fraction: 0.5 ", "olis_vertical_and_tilt",
                     "lidar.vertical_information_fraction");
     CHECK(e.found() == "0.500000");
-    errorOfEdit(base, "  vertical_information_when: receding ", "  vertical_information_when: sometimes ",
+    errorOfEdit(base, "  vertical_information_when: outside_corridors ", "  vertical_information_when: sometimes ",
                 "olis_vertical_when", "lidar.vertical_information_when");
     errorOfEdit(base, "  receding_min_speed_mps: 0.2 ", "  receding_min_speed_mps: 0 ", "olis_receding_speed",
                 "lidar.receding_min_speed_mps");
+    // outside_corridors judges a corridor by lidar.along_track_corridor_ratio: refused while it is 0.
+    const std::string no_ratio = replaced(base, "  along_track_corridor_ratio: 0.1 ", "  along_track_corridor_ratio: 0 ");
+    const ConfigError oc = loadError(writeTemp("olis_vertical_corridors", no_ratio));
+    CHECK(oc.key() == "lidar.vertical_information_when");
+    CHECK(oc.line() == lineOf(no_ratio, "  vertical_information_when: outside_corridors"));
+    CHECK(oc.found() == "outside_corridors");
   }
   SECTION("straight-track settings: missing, out of range, a short window longer than the window") {
     const std::string text = replaced(base, "  max_short_change_rad: 0.0015\n", "");
     const ConfigError missing = loadError(writeTemp("olis_straight_missing", text));
     CHECK(missing.key() == "straight_track.max_short_change_rad");
-    CHECK(missing.line() == lineOf(text, "  enabled: false                 # true: each state"));
+    CHECK(missing.line() == lineOf(text, "  enabled: true                  # each state"));
     errorOfEdit(base, "  sigma_rad: 0.002 ", "  sigma_rad: 0 ", "olis_straight_sigma", "straight_track.sigma_rad");
     errorOfEdit(base, "  window_m: 100 ", "  window_m: -100 ", "olis_straight_window", "straight_track.window_m");
     errorOfEdit(base, "  min_speed_mps: 3.0 ", "  min_speed_mps: -1 ", "olis_straight_speed",
@@ -212,6 +222,10 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
     l.vertical_information_when = OlisLidarConfig::VerticalWhen::kReceding;
     CHECK_FALSE(l.verticalFractionApplies(Eigen::Vector3d(5.0, 0.0, 0.0)));
     CHECK(l.verticalFractionApplies(Eigen::Vector3d(-5.0, 0.0, 0.0)));
+    // Outside corridors: in every frame until the registration finds a corridor (pipeline/olis.cc).
+    l.vertical_information_when = OlisLidarConfig::VerticalWhen::kOutsideCorridors;
+    CHECK(l.verticalFractionApplies(Eigen::Vector3d(5.0, 0.0, 0.0)));
+    CHECK(l.verticalFractionApplies(Eigen::Vector3d(-5.0, 0.0, 0.0)));
     l.vertical_information_fraction = 1.0;
     CHECK_FALSE(l.verticalFractionApplies(Eigen::Vector3d(-5.0, 0.0, 0.0)));
   }
@@ -224,7 +238,7 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
                 "olis_fallback_negative", "lidar.grazing_fallback_incidence_deg");
   }
   SECTION("an along-track share outside [0, 1)") {
-    const std::string key = "  along_track_corridor_ratio: 0 ";
+    const std::string key = "  along_track_corridor_ratio: 0.1 ";
     const ConfigError e = errorOfEdit(base, key, "  along_track_corridor_ratio: 1 ", "olis_along_one",
                                       "lidar.along_track_corridor_ratio");
     CHECK(e.found() == "1.000000");
@@ -250,6 +264,8 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
   SECTION("negative rest keyframe interval") {
     errorOfEdit(base, "  rest_interval_s: 0.0", "  rest_interval_s: -0.5",
                 "olis_rest_interval", "keyframes.rest_interval_s");
+    errorOfEdit(base, "  dense_min_translation_m: 1.0 ", "  dense_min_translation_m: -1.0 ",
+                "olis_corridor_keyframes", "keyframes.dense_min_translation_m");
   }
   SECTION("unknown rail point mode") {
     errorOfEdit(base, "  rail_points: off", "  rail_points: edges", "olis_rail_points", "rail.rail_points");

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <string>
 #include <vector>
@@ -37,11 +38,14 @@ struct Recording {
   raillomer::pipeline::OlisRig rig;
 };
 
-// The first `seconds` of a scenario's simulated messages, and its truth every 4th IMU tick.
-Recording record(const std::string& scenario_name, double seconds) {
+// The first `seconds` of a scenario's simulated messages, and its truth every 4th IMU tick;
+// `edit` changes the loaded scenario first.
+Recording record(const std::string& scenario_name, double seconds,
+                 const std::function<void(raillomer::sim::Scenario&)>& edit = {}) {
   Recording r;
-  const auto scenario = raillomer::sim::loadScenario(
+  auto scenario = raillomer::sim::loadScenario(
       raillomer::sim::resolveScenarioPath(scenario_name, raillomer::sim::defaultConfigDir()));
+  if (edit) edit(scenario);
   raillomer::sim::SensorSelection sensors;
   sensors.lidar = true;
   raillomer::sim::SimulatedStream stream(scenario, sensors);
@@ -100,6 +104,22 @@ RunResult run(const OlisConfig& config, const Recording& rec = recording()) {
   if (!r.ate.association.pairs.empty())
     r.tilt_rmse_deg = std::sqrt(sum / static_cast<double>(r.ate.association.pairs.size())) * 180.0 / M_PI;
   return r;
+}
+
+// config/olis.yaml with the settings that the corridor revision changed back at their earlier
+// values: thin edges off, keyframes 1 m apart everywhere, the LiDAR's height and tilt withheld only
+// while it recedes, no along-track withholding, the straight-track constraint off. The options
+// tested in that context were measured and documented in it (benchmarks/RESULTS.md); with the
+// height and tilt withheld in every frame, for one, a frame's factors become one pose prior.
+OlisConfig earlierContext() {
+  OlisConfig c = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  c.lidar.features.thin_max_width_m = 0.0;
+  c.keyframes.min_translation_m = 1.0;
+  c.keyframes.dense_min_translation_m = 0.0;
+  c.lidar.vertical_information_when = OlisLidarConfig::VerticalWhen::kReceding;
+  c.lidar.along_track_corridor_ratio = 0.0;
+  c.straight_track.enabled = false;
+  return c;
 }
 
 RunResult run(const std::string& config_file) {
@@ -389,7 +409,7 @@ TEST_CASE("standing frames join the map every keyframes.rest_interval_s while th
 
 TEST_CASE("rail-head points are matched against the rail map and become window factors in both modes",
           "[pipeline][olis]") {
-  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  OlisConfig config = earlierContext();
   REQUIRE(config.rail.rail_points == raillomer::pipeline::OlisRailConfig::RailPoints::kOff);  // shipped off
   const RunResult off = run(config);
   CHECK(std::string(raillomer::pipeline::OlisRailConfig::railPointsName(config.rail.rail_points)) == "off");
@@ -426,7 +446,7 @@ TEST_CASE("rail-head points are matched against the rail map and become window f
 
 TEST_CASE("a tilt information fraction below 1 leaves the tilt to the IMU and keeps translation and yaw",
           "[pipeline][olis]") {
-  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  OlisConfig config = earlierContext();
   REQUIRE(config.lidar.tilt_information_fraction == 1.0);  // shipped off
   const RunResult shipped = run(config);
   config.lidar.tilt_information_fraction = 0.05;
@@ -445,9 +465,10 @@ TEST_CASE("a tilt information fraction below 1 leaves the tilt to the IMU and ke
 
 TEST_CASE("while the LiDAR recedes from what it sees, height, roll and pitch follow the IMU and odometer",
           "[pipeline][olis]") {
-  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  OlisConfig config = earlierContext();
   REQUIRE(config.lidar.vertical_information_fraction == 0.0);  // shipped: none kept
   REQUIRE(config.lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kReceding);
+  const OlisConfig receding = config;
   // sim-test-backward (body x against the motion, 188 m over 28 s): the LiDAR looks back at the
   // track it has passed.
   const Recording rec = record("sim-test-backward", 1e9);
@@ -472,7 +493,7 @@ TEST_CASE("while the LiDAR recedes from what it sees, height, roll and pitch fol
   CHECK(shipped.ate.translation_m.rmse < full.ate.translation_m.rmse);
   // Forward (sim-test-straight) the LiDAR approaches what it sees: the switch stays off, and the
   // run is the one with the fraction at 1.
-  const RunResult forward = run(raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml"));
+  const RunResult forward = run(receding);
   config.lidar.vertical_information_fraction = 1.0;
   const RunResult forward_full = run(config);
   CHECK(forward.stats.vertical_withheld_frames == 0);
@@ -512,8 +533,8 @@ TEST_CASE("on a straight the heading constraint starts after window_m and holds 
   // stop, 3 s standing; 108 m of straight track). The shipped 100 m window would leave nothing
   // of it: 40 m here (and 15 m for the short change test).
   const Recording rec = record("sim-test-straight", 1e9);
-  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
-  REQUIRE_FALSE(config.straight_track.enabled);  // shipped off
+  OlisConfig config = earlierContext();
+  REQUIRE(raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml").straight_track.enabled);  // shipped on
   config.straight_track.enabled = true;
   config.straight_track.window_m = 40.0;
   config.straight_track.short_window_m = 15.0;
@@ -549,6 +570,9 @@ TEST_CASE("in a tunnel the along-track withholding gives the window the LiDAR's 
   const Recording rec = record("sim-test-tunnel", 1e9);
   OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
   const double shipped = config.lidar.along_track_corridor_ratio;
+  // The LiDAR's height and tilt in every frame of both runs (forward, it never recedes), so that
+  // the two differ only in the withholding (outside_corridors would follow the ratio).
+  config.lidar.vertical_information_when = OlisLidarConfig::VerticalWhen::kReceding;
   config.lidar.along_track_corridor_ratio = 0.1;
   const RunResult on = run(config, rec);
   config.lidar.along_track_corridor_ratio = 0.0;
@@ -580,3 +604,97 @@ TEST_CASE("in a tunnel the along-track withholding gives the window the LiDAR's 
   CHECK(on.ate.translation_m.rmse < 3.5);
   CHECK(off.ate.translation_m.rmse < 3.5);
 }
+
+TEST_CASE("outside corridors height and tilt follow the IMU and odometer; a corridor keeps the LiDAR's, and its "
+          "keyframes closer together",
+          "[pipeline][olis]") {
+  // sim-test-tunnel at 40 km/h (1.11 m a frame) from chainage 180 m: 10.8 s of open line, then
+  // 19 s in the tunnel (300-600 m).
+  const Recording rec = record("sim-test-tunnel", 30.0, [](raillomer::sim::Scenario& s) {
+    s.run.start_m = 180.0;
+    s.run.start_speed_mps = 40.0 / 3.6;
+  });
+  const double tunnel_t = (300.0 - 180.0) / (40.0 / 3.6);
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  REQUIRE(config.lidar.vertical_information_fraction == 0.0);
+  config.lidar.along_track_corridor_ratio = 0.1;
+  config.lidar.vertical_information_when = OlisLidarConfig::VerticalWhen::kOutsideCorridors;
+  config.keyframes.min_translation_m = 2.0;  // every second frame at 1.11 m a frame...
+  config.keyframes.dense_min_translation_m = 1.0;  // ...every frame in a corridor
+  const RunResult on = run(config, rec);
+  config.keyframes.dense_min_translation_m = 0.0;  // 2 m everywhere
+  const RunResult spaced = run(config, rec);
+  config.lidar.vertical_information_when = OlisLidarConfig::VerticalWhen::kAlways;
+  const RunResult always = run(config, rec);
+
+  // Keyframe shares of the accepted frames, corridor or not, by the state at the frame's end.
+  struct Shares {
+    std::size_t all_corridor = 0, corridor_in_tunnel = 0;  // every accepted frame
+    std::size_t corridor = 0, corridor_kf = 0, open = 0, open_kf = 0;  // once the map is full
+  };
+  // From the frame after the local map first held max_keyframes (before, every frame 1 m on is a
+  // keyframe too: the dense spacing while the map fills).
+  auto shares = [&](const RunResult& r) {
+    Shares sh;
+    std::size_t next = 0;
+    int keyframes = 0;
+    for (const auto& scan : r.stats.scans) {
+      // The scan's frame ends at its state's time: the same double (OlisScanReport::t).
+      while (next < r.states.size() && r.states[next].t < scan.t) keyframes += r.states[next++].keyframe;
+      REQUIRE(next < r.states.size());
+      REQUIRE(r.states[next].t == scan.t);
+      const bool ok = scan.registration == raillomer::pipeline::OlisScanReport::Registration::kOk;
+      CHECK((!scan.corridor || ok));  // only an accepted registration is judged
+      if (scan.corridor) {
+        ++sh.all_corridor;
+        if (scan.t > tunnel_t) ++sh.corridor_in_tunnel;
+      }
+      if (!ok || keyframes < config.map.local_map.max_keyframes) continue;
+      if (scan.corridor) {
+        ++sh.corridor;
+        if (r.states[next].keyframe) ++sh.corridor_kf;
+      } else {
+        ++sh.open;
+        if (r.states[next].keyframe) ++sh.open_kf;
+      }
+    }
+    return sh;
+  };
+  const Shares a = shares(on), b = shares(spaced);
+  INFO("corridor frames " << on.stats.corridor_frames << " (" << a.corridor_in_tunnel << " in the tunnel) of "
+                          << on.stats.registration_ok << " accepted; keyframes of them " << a.corridor_kf
+                          << ", of the others " << a.open_kf << " of " << a.open << "; spaced: " << b.corridor_kf
+                          << " of " << b.corridor << ", " << b.open_kf << " of " << b.open << "; ATE "
+                          << on.ate.translation_m.rmse << " / " << spaced.ate.translation_m.rmse << " / "
+                          << always.ate.translation_m.rmse << " m; vertical " << on.ate.vertical_m.rmse << " / "
+                          << spaced.ate.vertical_m.rmse << " / " << always.ate.vertical_m.rmse << " m; tilt "
+                          << on.tilt_rmse_deg << " / " << spaced.tilt_rmse_deg << " / " << always.tilt_rmse_deg
+                          << " deg");
+  CHECK(a.all_corridor == on.stats.corridor_frames);
+  CHECK(on.stats.corridor_frames > 20);
+  CHECK(a.corridor_in_tunnel * 10 > a.all_corridor * 9);
+  // Outside corridors every accepted frame has its height and tilt withheld, in a corridor none.
+  for (const auto& scan : on.stats.scans)
+    CHECK(scan.vertical_withheld ==
+          (scan.registration == raillomer::pipeline::OlisScanReport::Registration::kOk && !scan.corridor));
+  CHECK(on.stats.vertical_withheld_frames + on.stats.corridor_frames == on.stats.registration_ok);
+  CHECK(always.stats.vertical_withheld_frames == always.stats.registration_ok);
+  // A corridor frame is a keyframe after 1 m (all of them, at 1.11 m a frame), any other after
+  // 2 m (every second one); without the corridor spacing the corridor frames too are every second.
+  CHECK(a.corridor_kf == a.corridor);
+  CHECK(std::abs(static_cast<double>(a.open_kf) / a.open - 0.5) < 0.1);
+  CHECK(std::abs(static_cast<double>(b.corridor_kf) / b.corridor - 0.5) < 0.1);
+  CHECK(std::abs(static_cast<double>(b.open_kf) / b.open - 0.5) < 0.1);
+  // What the mode is for: the walls and roof hold the height that the IMU and odometer alone
+  // let drift. Measured vertical RMSE 0.036 / 0.026 m against 0.103 m with the fraction applied
+  // in every frame; half of it is a margin that a change of a few per cent elsewhere keeps.
+  REQUIRE(on.ate.association.pairs.size() > 250);
+  CHECK(on.ate.vertical_m.rmse < 0.5 * always.ate.vertical_m.rmse);
+  CHECK(spaced.ate.vertical_m.rmse < 0.5 * always.ate.vertical_m.rmse);
+  // All three track the truth: measured 0.17 / 0.34 / 0.51 m over the 333 m; 1 m (0.3 %) leaves
+  // room for rounding-level changes, a divergence would be tens of metres.
+  CHECK(on.ate.translation_m.rmse < 1.0);
+  CHECK(spaced.ate.translation_m.rmse < 1.0);
+  CHECK(always.ate.translation_m.rmse < 1.0);
+}
+

@@ -127,6 +127,14 @@ struct OlisScanReport {
   // The frame's LiDAR said nothing about the position along the track: its factors' translation
   // information along it was below lidar.along_track_corridor_ratio times that across it.
   bool along_withheld = false;
+  // The accepted registration's own information was a corridor's (along-track translation
+  // information below lidar.along_track_corridor_ratio times that across; false while the ratio
+  // is 0): with vertical_information_when outside_corridors the frame keeps the LiDAR's height
+  // and tilt, and keyframes.dense_min_translation_m spaces its keyframes.
+  bool corridor = false;
+  // The window took this frame's height and tilt from the IMU and odometer
+  // (lidar.vertical_information_fraction and _when).
+  bool vertical_withheld = false;
   // The variance weight per axis of B in force after this frame: what its edge/plane factors
   // got, when it used them (lidar.consistency_weight; 1 when it is off or before the first
   // accepted frame). In kScalar mode the three are equal.
@@ -161,6 +169,7 @@ struct OlisStats {
   // Frames whose LiDAR factors were marginalised over the along-track position
   // (lidar.along_track_corridor_ratio).
   std::size_t along_withheld_frames = 0;
+  std::size_t corridor_frames = 0;  // accepted registrations found a corridor (OlisScanReport::corridor)
   std::size_t degenerate_frames = 0;   // frames with at least one degenerate direction
   std::size_t rail_found = 0, rail_factors = 0;
   std::size_t rail_edge_points = 0;    // rail-head points kept for matching (rail.rail_points)

@@ -58,6 +58,16 @@ struct OlisKeyframeConfig {
   // At rest the motion criteria add nothing, and the map would stay one frame of the
   // non-repetitive scan pattern: too sparse to register against when the vehicle sets off.
   double rest_interval_s = 0.0;
+  // The travel after which a frame becomes a keyframe in a corridor frame
+  // (lidar.along_track_corridor_ratio, judged on the registration's information) and while the
+  // local map holds fewer than map.local_map.max_keyframes keyframes, m; 0 = min_translation_m.
+  double dense_min_translation_m = 0.0;
+  // The keyframe travel for a frame (corridor or not) with `map_keyframes` of `max_keyframes` in
+  // the local map.
+  double minTranslation(bool corridor, int map_keyframes, int max_keyframes) const {
+    return dense_min_translation_m > 0.0 && (corridor || map_keyframes < max_keyframes) ? dense_min_translation_m
+                                                                                        : min_translation_m;
+  }
 };
 
 struct OlisMapConfig {
@@ -147,7 +157,7 @@ struct OlisLidarConfig {
   // steps hardly move a direction this weakly constrained, so it would keep the start. So the
   // height, roll and pitch follow the IMU and the odometer (gravity, and the speed along the
   // body's x axis), and the LiDAR keeps what only it sees: the horizontal position and the heading.
-  // Shipped 0 while receding (faster than 0.2 m/s). Not together with tilt_information_fraction < 1.
+  // Shipped 0 outside corridors (below). Not together with tilt_information_fraction < 1.
   double vertical_information_fraction = 1.0;
   // When the fraction applies: always, or only while the LiDAR recedes from what it sees (its
   // velocity along its own x axis, the view axis of a Livox-style sensor, below
@@ -158,6 +168,13 @@ struct OlisLidarConfig {
   // motion, the same twin climbs at 0.1 mrad; and applied always the fraction costs the tunnels
   // their scale (sim-ch-tunnel 0.127 -> 0.466 %), where walls and roof give the LiDAR an unbiased
   // height and tilt (RESULTS, "Experiments of the vertical-information revision").
+  // outside_corridors (shipped): in every frame whose registration does not find a corridor
+  // (lidar::isCorridor of its information at along_track_corridor_ratio, which must be > 0). Why:
+  // with the thin edges (features.thin_max_width_m) far more open-country frames pass the gate,
+  // and the estimate climbed (sim-ch-long vertical RMSE 4.3 m); withheld there, it does not, while
+  // a corridor keeps the walls' height and tilt that always would take from it (sim-ch-tunnel
+  // 0.397 % always, 0.105 % outside corridors, with the thin edges and the along-track
+  // withholding in both; RESULTS, "Corridors").
   // Along-track withholding in a corridor, a ratio in [0, 1); 0 = off. In a frame whose edge/plane
   // factors hold less than r times as much translation information along the track as across it
   // (lidar::translationInformationShare of the horizontal forward and left axes of their whitened
@@ -170,19 +187,25 @@ struct OlisLidarConfig {
   // tunnels), the odometer scale state takes that pull up (mean error -0.27 %), and on the preset
   // seed that is most of the tunnel twin's ATE (RESULTS, "Along-track withholding in a corridor"). Withheld on the
   // along-track share alone (< 0.10), open country lost cross-track accuracy (sim-ch-long 0.159 ->
-  // 0.184 %). Shipped 0 (off): at r = 0.1 sim-ch-tunnel's three seeds go 0.127 / 0.071 / 0.052 ->
+  // 0.184 %). Alone, at r = 0.1 sim-ch-tunnel's three seeds went 0.127 / 0.071 / 0.052 ->
   // 0.059 / 0.047 / 0.074 %, but sim-ch-long 0.159 -> 0.217 % and sim-hq-short 0.052 -> 0.123 %.
+  // Shipped 0.1, with the thin edges, the vertical fraction outside corridors, keyframes 2 m apart
+  // (1 m in a corridor) and the straight-track constraint outside corridors (RESULTS, "Corridors").
+  // The same ratio judges a corridor on the registration's information for those three
+  // (lidar::isCorridor; OlisScanReport::corridor).
   // Points mode only (a degenerate frame's registration prior already drops its weakest
   // directions), and only with the odometer (use_odometer: without it nothing else holds the
   // position along the track, so the ablation olis_no_odom keeps the LiDAR's). Not in the paper.
   double along_track_corridor_ratio = 0.0;
-  enum class VerticalWhen { kAlways, kReceding };
+  // kOutsideCorridors: verticalFractionApplies says yes, and OLIS takes it back after the
+  // registration when that finds a corridor.
+  enum class VerticalWhen { kAlways, kReceding, kOutsideCorridors };
   VerticalWhen vertical_information_when = VerticalWhen::kAlways;
   double receding_min_speed_mps = 1.0;
   // Whether the fraction applies to a frame whose LiDAR moves at v_l (m/s, in L) along its axes.
   bool verticalFractionApplies(const Eigen::Vector3d& v_l) const {
     return vertical_information_fraction < 1.0 &&
-           (vertical_information_when == VerticalWhen::kAlways || v_l.x() < -receding_min_speed_mps);
+           (vertical_information_when != VerticalWhen::kReceding || v_l.x() < -receding_min_speed_mps);
   }
   // Grazing fallback, deg; 0 = off, else in (0, registration.correspondence.plane_min_incidence_deg).
   // A registration that fails (too few correspondences) is tried once more with planes admitted

@@ -47,6 +47,11 @@ struct StraightTrackConfig {
   double max_bias_change_radps = 1e-4; // rad/s (~20 deg/h)
   double sigma_rad = 0.002;            // rad: the HeadingFactor's sigma
   double huber_scale = 3.0;            // whitened residual beyond this is down-weighted
+  // Whether a corridor frame (OLIS: lidar.along_track_corridor_ratio, on the registration's
+  // information) gets the factor too. A tunnel's walls hold the heading; the entry's frozen
+  // heading then only adds its own error (RESULTS, "Corridors": sim-ch-tunnel 0.104 -> 0.065 %).
+  // The detector runs on either way.
+  bool in_corridors = true;
 };
 
 class StraightTrackDetector {
