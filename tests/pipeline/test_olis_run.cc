@@ -686,12 +686,12 @@ TEST_CASE("outside corridors height and tilt follow the IMU and odometer; a corr
   CHECK(std::abs(static_cast<double>(b.corridor_kf) / b.corridor - 0.5) < 0.1);
   CHECK(std::abs(static_cast<double>(b.open_kf) / b.open - 0.5) < 0.1);
   // What the mode is for: the walls and roof hold the height that the IMU and odometer alone
-  // let drift. Measured vertical RMSE 0.036 / 0.026 m against 0.103 m with the fraction applied
+  // let drift. Measured vertical RMSE 0.016 / 0.040 m against 0.088 m with the fraction applied
   // in every frame; half of it is a margin that a change of a few per cent elsewhere keeps.
   REQUIRE(on.ate.association.pairs.size() > 250);
   CHECK(on.ate.vertical_m.rmse < 0.5 * always.ate.vertical_m.rmse);
   CHECK(spaced.ate.vertical_m.rmse < 0.5 * always.ate.vertical_m.rmse);
-  // All three track the truth: measured 0.17 / 0.34 / 0.51 m over the 333 m; 1 m (0.3 %) leaves
+  // All three track the truth: measured 0.24 / 0.18 / 0.31 m over the 333 m; 1 m (0.3 %) leaves
   // room for rounding-level changes, a divergence would be tens of metres.
   CHECK(on.ate.translation_m.rmse < 1.0);
   CHECK(spaced.ate.translation_m.rmse < 1.0);

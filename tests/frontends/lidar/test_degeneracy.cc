@@ -376,14 +376,20 @@ TEST_CASE("marginal rows over the position along one axis keep the rest of H wha
   CHECK_THROWS_AS(marginalRows(Matrix6d::Identity(), R_w_a, R, all_but_along, 0.0), std::invalid_argument);
 }
 
+namespace {
+// The plane rows of a synthetic scene's features, seen from its origin.
+PoseInformation planeInformation(const lt::Scene& scene) {
+  PoseInformation info;
+  for (const PlaneObs& o : planeObservations(scene)) info.addPlanePoint(o.n, Eigen::Matrix3d::Identity(), o.p);
+  return info;
+}
+}  // namespace
+
 // lidar::translationInformationShare: a tunnel's plane normals face its axis hardly at all, a box
 // room's face each of its three axes about equally; the shares of three orthogonal axes add up to
 // 1 (the trace).
 TEST_CASE("the translation information share along an axis is what the normals face", "[lidar][degeneracy]") {
-  PoseInformation tunnel, room;
-  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
-  for (const PlaneObs& o : planeObservations(lt::tunnel(true))) tunnel.addPlanePoint(o.n, I, o.p);
-  for (const PlaneObs& o : planeObservations(lt::boxRoom())) room.addPlanePoint(o.n, I, o.p);
+  const PoseInformation tunnel = planeInformation(lt::tunnel(true)), room = planeInformation(lt::boxRoom());
   const double along = translationInformationShare(tunnel.matrix(), Eigen::Vector3d::UnitX());
   INFO("tunnel along its axis " << along);
   // Only the far end of the synthetic tunnel faces its axis: a few percent of the features at most.
@@ -407,10 +413,7 @@ TEST_CASE("the translation information share along an axis is what the normals f
 // lidar::isCorridor: the along-track share against the horizontal share across, whatever the
 // forward axis's tilt and length.
 TEST_CASE("a tunnel is a corridor along its axis, a box room along none of its axes", "[lidar][degeneracy]") {
-  PoseInformation tunnel, room;
-  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
-  for (const PlaneObs& o : planeObservations(lt::tunnel(true))) tunnel.addPlanePoint(o.n, I, o.p);
-  for (const PlaneObs& o : planeObservations(lt::boxRoom())) room.addPlanePoint(o.n, I, o.p);
+  const PoseInformation tunnel = planeInformation(lt::tunnel(true)), room = planeInformation(lt::boxRoom());
   const double along = translationInformationShare(tunnel.matrix(), Eigen::Vector3d::UnitX());
   const double across = translationInformationShare(tunnel.matrix(), Eigen::Vector3d::UnitY());
   INFO("tunnel: along " << along << ", across " << across);
