@@ -59,7 +59,7 @@ init:
 
 keyframes:
   min_translation_m: 2.0         # new map keyframe after 2 m of travel ... (1 m: the heading followed the z
-                                 # gyro bias, sim-ch-long 0.16 %; RESULTS, "Corridors")
+                                 # gyro bias, sim-ch-long 0.22 %; RESULTS, "Corridors")
   min_rotation_deg: 2.0          # ... or 2 deg of turn since the last one
   rest_interval_s: 0.0           # standing: a frame every N s joins the map at the last keyframe's pose; off:
                                  # 0.5 fixed the start's registrations but sent sim-hq-long off (RESULTS, OLIS)

@@ -768,7 +768,8 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
   t0 = Clock::now();
   Eigen::Isometry3d T_init = T_pred;
   // lidar.vertical_information_fraction in this frame (always, or while the LiDAR recedes from
-  // what it sees: the predicted velocity along L's x axis; the lever arm's share is negligible).
+  // what it sees: the predicted velocity along L's x axis; the lever arm's share is negligible;
+  // outside_corridors: until the registration below finds a corridor).
   bool vertical_withheld = config.lidar.verticalFractionApplies(
       (T_pred.rotation() * T_b_l.rotation()).transpose() * v_pred);
   double vert_g = vertical_withheld ? config.lidar.vertical_information_fraction : 1.0;
