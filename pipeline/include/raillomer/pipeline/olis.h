@@ -33,8 +33,9 @@
 //     suggested sigmas combined and scaled (config.rail.sigma_scale), Huber-robust.
 //  5. optimization: the window (Ceres, config.solver: few iterations, a time cap).
 //  6. marginalization of the oldest state when the window is full; its estimate then is final.
-// Keyframes: when the optimized pose moved > keyframes.min_translation_m or turned >
-// keyframes.min_rotation_deg since the last keyframe, the frame's features enter the local map
+// Keyframes: when the optimized pose moved > keyframes.min_translation_m (dense_min_translation_m
+// in a corridor frame and while the local map fills: OlisKeyframeConfig::minTranslation) or turned
+// > keyframes.min_rotation_deg since the last keyframe, the frame's features enter the local map
 // (in W at the optimized pose; while standing, every keyframes.rest_interval_s at the last
 // keyframe's pose); the local map keeps the last map.local_map.max_keyframes
 // keyframes (bounded). The keyframe's deskewed points enter the output voxel map when the
