@@ -68,6 +68,21 @@ struct HeadingResidual {
   }
 };
 
+// r = (1/sigma) (e_z . (R_w_b l_b) - c_ref) (l_b unit), as factors::CrossLevelFactor.
+struct CrossLevelResidual {
+  Eigen::Vector3d l_b;
+  double c_ref;
+  double inv_sigma;
+
+  template <typename T>
+  bool operator()(const T* pose, T* residual) const {
+    const Eigen::Quaternion<T> q_w_b = Eigen::Map<const Eigen::Quaternion<T>>(pose + 3).normalized();
+    const Eigen::Matrix<T, 3, 1> l_w = q_w_b * l_b.cast<T>();
+    residual[0] = (l_w.z() - T(c_ref)) * T(inv_sigma);
+    return true;
+  }
+};
+
 // r = diag(1/sigma) [R_m^T (R_i^T (p_j - p_i) - p_m), Log(R_m^T R_i^T R_j)], as
 // factors::BetweenPoseFactor.
 struct BetweenPoseResidual {

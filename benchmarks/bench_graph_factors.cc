@@ -15,6 +15,7 @@
 
 #include "autodiff_references.h"
 #include "raillomer/factors/between_pose.h"
+#include "raillomer/factors/cross_level.h"
 #include "raillomer/factors/gnss_position.h"
 #include "raillomer/factors/heading.h"
 #include "raillomer/graph/ceres_adapter.h"
@@ -102,6 +103,23 @@ PoseCase makeHeading() {
   return c;
 }
 
+PoseCase makeCrossLevel() {
+  std::mt19937_64 rng(4);
+  PoseCase c;
+  const Eigen::Vector3d lateral(1.0, 0.0, 0.0);  // the lateral rig's left axis (+x of B)
+  constexpr double kSigma = 0.004;               // rad: twice the rail detection's 2 mrad floor
+  for (int i = 0; i < kPoints; ++i) {
+    const Eigen::Isometry3d T = randomPose(rng, 100.0, 0.3);
+    const double ref = factors::crossLevelOf(T.linear(), lateral) + 0.005;
+    c.x.push_back(poseToAmbient(T));
+    c.analytic.emplace_back(new FactorCostFunction(
+        std::make_shared<factors::CrossLevelFactor>(X(i), lateral, ref, NoiseModel::isotropic(1, kSigma))));
+    c.autodiff.emplace_back(new ceres::AutoDiffCostFunction<reference::CrossLevelResidual, 1, 7>(
+        new reference::CrossLevelResidual{lateral, ref, 1.0 / kSigma}));
+  }
+  return c;
+}
+
 // Times one factor on a pose block with `Rows` residual rows.
 template <int Rows>
 void runPose(benchmark::State& state, const PoseCase& c, bool use_autodiff) {
@@ -141,6 +159,8 @@ void BM_BetweenPose_Analytic(benchmark::State& state) { runBetween(state, false)
 void BM_BetweenPose_AutoDiff(benchmark::State& state) { runBetween(state, true); }
 void BM_Heading_Analytic(benchmark::State& state) { runPose<1>(state, makeHeading(), false); }
 void BM_Heading_AutoDiff(benchmark::State& state) { runPose<1>(state, makeHeading(), true); }
+void BM_CrossLevel_Analytic(benchmark::State& state) { runPose<1>(state, makeCrossLevel(), false); }
+void BM_CrossLevel_AutoDiff(benchmark::State& state) { runPose<1>(state, makeCrossLevel(), true); }
 
 BENCHMARK(BM_GnssPosition_Analytic);
 BENCHMARK(BM_GnssPosition_AutoDiff);
@@ -148,6 +168,8 @@ BENCHMARK(BM_BetweenPose_Analytic);
 BENCHMARK(BM_BetweenPose_AutoDiff);
 BENCHMARK(BM_Heading_Analytic);
 BENCHMARK(BM_Heading_AutoDiff);
+BENCHMARK(BM_CrossLevel_Analytic);
+BENCHMARK(BM_CrossLevel_AutoDiff);
 
 }  // namespace
 
