@@ -199,6 +199,8 @@ rail:
   rail_points: off               # rail-head points against a map of rail heads: off | vertical | line;
                                  # off: a wash over twins and seeds (helps sim-hq-long, hurts sim-ch-*; RESULTS, OLIS)
   rail_point_leaf_m: 0.5         # their voxel down-sampling (m)
+  level_on_straights: false      # cross-level factor on recognised straights (olis_config.h)
+  level_delay_states: 0          # given to the state this many back (< window.states)
   track_mountings:               # nominal T_track_l per rig (the simulator gives it directly)
     sim-hq-longitudinal: {translation_m: [3.4, 0.0, 1.7], rpy_deg: [0.0, 0.0, 0.0]}
     sim-hq-longitudinal-dense: {translation_m: [3.4, 0.0, 1.7], rpy_deg: [0.0, 0.0, 0.0]}

@@ -320,9 +320,9 @@ int runRun(int argc, char** argv) {
     if (config.straight_track.enabled) {
       std::snprintf(buf, sizeof buf,
                     "  straight track: %zu straights, heading factors on %zu/%zu states (%.1f %%); ended by the span "
-                    "test %zu, the short-change test %zu, the bias guard %zu\n",
+                    "test %zu, the short-change test %zu, the bias guard %zu; cross-level factors %zu\n",
                     st.straights, st.heading_factors, st.states, 100.0 * st.heading_factors / n,
-                    st.straight_exits_span, st.straight_exits_short, st.straight_exits_bias);
+                    st.straight_exits_span, st.straight_exits_short, st.straight_exits_bias, st.level_factors);
       summary << buf;
     }
     if (!olis.states().empty()) {

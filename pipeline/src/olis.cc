@@ -21,6 +21,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "nav_state_blocks.h"
+#include "raillomer/factors/cross_level.h"
 #include "raillomer/factors/heading.h"
 #include "raillomer/factors/imu_odom_factor.h"
 #include "raillomer/factors/preintegrated_imu_odom.h"
@@ -214,6 +215,14 @@ struct Olis::Impl {
   bool stood_since_keyframe = false;  // every frame since the last keyframe (and it) was standing
   bool prev_rail_valid = false;
   rail::RailDetection prev_rail;
+  // States on the current straight waiting for their cross-level factor (rail.level_on_straights,
+  // rail.level_delay_states): id, the rail plane's lateral axis in B, its sigma.
+  struct PendingLevel {
+    std::uint64_t id;
+    Eigen::Vector3d l_b;
+    double sigma;
+  };
+  std::deque<PendingLevel> pending_level;
 
   std::vector<OlisStateEstimate> final_states;
   std::vector<io::StampedPose> online;
@@ -1034,6 +1043,28 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
           RobustKernel::huber(config.straight_track.huber_scale)));
       ++stats.heading_factors;
       scan.on_straight = true;
+    }
+    if (config.use_rail_plane && config.rail.level_on_straights) {
+      // The rails' plane on a straight is level across the track: its lateral axis horizontal.
+      // Queued, and given to the state level_delay_states back once the straight has lasted that
+      // long; the queue empties as soon as the detector leaves the straight.
+      if (!ref) {
+        pending_level.clear();
+      } else {
+        if (lr.has_rail) {
+          const Eigen::Vector3d t_l = lr.rail.left.direction_l + lr.rail.right.direction_l;
+          pending_level.push_back({k, T_b_l.rotation() * factors::planeLateralAxis(lr.rail.n_l, t_l),
+                                   config.rail.sigma_scale * lr.rail.sigma_angle_rad});
+        }
+        while (!pending_level.empty() &&
+               pending_level.front().id + static_cast<std::uint64_t>(config.rail.level_delay_states) <= k) {
+          const PendingLevel& p = pending_level.front();
+          window->addFactor(std::make_shared<factors::CrossLevelFactor>(
+              X(p.id), p.l_b, 0.0, NoiseModel::isotropic(1, p.sigma), RobustKernel::huber(config.rail.huber_scale)));
+          ++stats.level_factors;
+          pending_level.pop_front();
+        }
+      }
     }
     if (!was_on && straight_detector->onStraight()) ++stats.straights;
     if (was_on && !straight_detector->onStraight()) {

@@ -373,6 +373,12 @@ OlisConfig loadOlisConfig(const std::string& path) {
                             OlisRailConfig::RailPoints::kLine})
       if (rp == OlisRailConfig::railPointsName(mode)) c.rail.rail_points = mode;
     c.rail.rail_point_leaf_m = s.positive("rail_point_leaf_m", "m");
+    c.rail.level_on_straights = s.boolean("level_on_straights");
+    if (c.rail.level_on_straights && !c.straight_track.enabled)
+      throw ConfigError(path, yaml::lineOf(s.child("level_on_straights")), "rail.level_on_straights",
+                        "false while straight_track.enabled is false (the straights are what it needs)", "true");
+    c.rail.level_delay_states =
+        s.integer("level_delay_states", "an integer from 0 to window.states - 1", 0, c.window_states - 1);
     YamlSection m = s.section("track_mountings");
     for (const std::string& rig : m.keys()) c.rail.track_mountings[rig] = m.transform(rig);
     m.finish();

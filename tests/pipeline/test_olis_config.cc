@@ -118,6 +118,10 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
     CHECK(c->straight_track.max_bias_change_radps == 1e-4);
     CHECK(c->straight_track.sigma_rad == 0.002);
     CHECK(c->straight_track.huber_scale == 3.0);
+    // The cross-level factor on straights ships off (RESULTS, "The rail plane as a level
+    // reference on straights").
+    CHECK_FALSE(c->rail.level_on_straights);
+    CHECK(c->rail.level_delay_states == 0);
   }
   CHECK(full.rail.track_mountings.count("sim-hq-longitudinal") == 1);
   CHECK(full.rail.track_mountings.count("sim-ch-lateral") == 1);
@@ -273,6 +277,22 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
   SECTION("non-positive rail point leaf") {
     errorOfEdit(base, "  rail_point_leaf_m: 0.5", "  rail_point_leaf_m: 0",
                 "olis_rail_point_leaf", "rail.rail_point_leaf_m");
+  }
+  SECTION("cross level on straights") {
+    // The delay must leave the state in the window (window.states 8: at most 7).
+    errorOfEdit(base, "  level_delay_states: 0 ", "  level_delay_states: 8 ", "olis_level_delay",
+                "rail.level_delay_states");
+    errorOfEdit(base, "  level_delay_states: 0 ", "  level_delay_states: -1 ", "olis_level_delay_neg",
+                "rail.level_delay_states");
+    // It needs the straight-track detector.
+    std::string edited = base;
+    edited.replace(edited.find("  level_on_straights: false"), 27, "  level_on_straights: true ");
+    const std::string::size_type st = edited.find("straight_track:");
+    edited.replace(edited.find("  enabled: true", st), 15, "  enabled: false");
+    const std::string path = writeTemp("olis_level_no_straights", edited);
+    const ConfigError e = loadError(path);
+    CHECK(e.key() == "rail.level_on_straights");
+    CHECK(e.line() > 0);
   }
   SECTION("missing file") {
     const ConfigError e = loadError("/nonexistent/olis.yaml");

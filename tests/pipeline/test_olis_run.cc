@@ -36,6 +36,7 @@ struct Recording {
   std::vector<raillomer::io::SensorMessage> messages;
   std::vector<raillomer::io::StampedPose> truth;  // every 4th IMU tick (100 Hz)
   raillomer::pipeline::OlisRig rig;
+  Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();  // the simulated IMU's turn-on bias (B)
 };
 
 // The first `seconds` of a scenario's simulated messages, and its truth every 4th IMU tick;
@@ -51,6 +52,7 @@ Recording record(const std::string& scenario_name, double seconds,
   raillomer::sim::SimulatedStream stream(scenario, sensors);
   std::size_t tick = 0;
   stream.setGroundTruthSink([&](const raillomer::io::GroundTruthState& s) {
+    if (tick == 0) r.accel_bias = s.accel_bias;
     if (tick++ % 4 == 0) r.truth.push_back({s.t, s.p_w_b, s.q_w_b});
   });
   while (auto m = stream.next()) {
@@ -561,6 +563,67 @@ TEST_CASE("on a straight the heading constraint starts after window_m and holds 
   REQUIRE(on.ate.association.pairs.size() > 200);
   CHECK(on.ate.translation_m.rmse < 0.1);
   CHECK(off.ate.translation_m.rmse < 0.1);
+}
+
+TEST_CASE("on a straight the cross-level factor makes the roll absolute: a turn-on bias no longer tilts the estimate",
+          "[pipeline][olis][straight]") {
+  // sim-test-straight (the whole 30 s, centred LiDAR) with a lateral accelerometer turn-on bias
+  // of -4.6 mg (drawn at 3 mg per axis; 100 ug in the rig): the initial gravity estimate takes
+  // it for a roll of b_y / g, 4.6 mrad. The estimator is told that the bias is unknown (prior
+  // sigma 50 mg); the IMU and the odometer cannot tell that roll from the bias on a straight, and
+  // the LiDAR's map, built from the first frames, carries the same roll.
+  const Recording rec = record("sim-test-straight", 1e9, [](raillomer::sim::Scenario& s) {
+    s.rig.imu.accel_bias_initial_sigma = 3.0e-3 * 9.80665;
+  });
+  INFO("simulated accelerometer bias " << 1e3 / 9.80665 * rec.accel_bias.transpose() << " mg");
+  REQUIRE(std::abs(rec.accel_bias.y()) > 2.0e-3 * 9.80665);  // the seed's draw: a roll worth testing
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  config.init.accel_bias_sigma_mps2 = 0.5;
+  config.straight_track.window_m = 40.0;  // as the heading-constraint case: 108 m of straight
+  config.straight_track.short_window_m = 15.0;
+  // Solved to convergence: with the shipped 4 LM iterations per frame the roll moves towards the
+  // truth at ~0.17 mg of bias per second only (measured: 4.5 -> 3.5 mrad by the end of the
+  // straight; RESULTS, "Converged window solves").
+  config.solver.max_iterations = 30;
+  config.rail.level_on_straights = true;
+  config.rail.level_delay_states = 7;
+  const RunResult on = run(config, rec);
+  config.rail.level_on_straights = false;
+  const RunResult off = run(config, rec);
+  // Roll error (rad) of the last states with speed >= 3 m/s (the straight recognised, before the
+  // braking's end): the component of the tilt error about B's x (the forward axis of this rig).
+  auto rollError = [&](const RunResult& r) {
+    double sum = 0.0;
+    int n = 0;
+    std::size_t g = 0;
+    for (const auto& e : r.states) {
+      if (e.t < 20.0 || e.v_w.norm() < 3.0) continue;
+      while (g + 1 < rec.truth.size() && rec.truth[g + 1].t <= e.t + 1e-6) ++g;
+      const Eigen::Vector3d up_e = e.T_w_b.linear().transpose() * Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d up_t = rec.truth[g].q.toRotationMatrix().transpose() * Eigen::Vector3d::UnitZ();
+      sum += up_e.y() - up_t.y();
+      ++n;
+    }
+    REQUIRE(n > 20);
+    return sum / n;
+  };
+  const double roll_on = rollError(on), roll_off = rollError(off);
+  INFO("cross-level factors " << on.stats.level_factors << " of " << on.stats.states << " states ("
+                              << on.stats.heading_factors << " on the straight); mean roll error "
+                              << 1e3 * roll_on << " / " << 1e3 * roll_off << " mrad; ATE "
+                              << on.ate.translation_m.rmse << " / " << off.ate.translation_m.rmse << " m");
+  // A factor for every state on the straight whose rails were found, given 7 states later while
+  // the straight lasts: fewer than the heading factors by at least the 7 still queued at its end.
+  CHECK(on.stats.level_factors > 30);
+  CHECK(on.stats.level_factors + 7 <= on.stats.heading_factors);
+  CHECK(off.stats.level_factors == 0);
+  // Off: the roll error is the bias over g, within 1 mrad (nothing else observes it; measured
+  // -4.77 against 4.59 mrad). On: within 1 mrad of the truth (measured 0.09 mrad). One factor's
+  // sigma is ~5 mrad (twice the detection's); 72 of them average to 0.6 mrad, and the centred
+  // LiDAR's plane has no measurable bias (sim-hq-short: -0.11 mrad mean over 2446 straight
+  // frames; RESULTS).
+  CHECK(std::abs(std::abs(roll_off) - std::abs(rec.accel_bias.y()) / 9.80665) < 1.0e-3);
+  CHECK(std::abs(roll_on) < 1.0e-3);
 }
 
 TEST_CASE("in a tunnel the along-track withholding gives the window the LiDAR's information less the along-track "

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -29,6 +30,10 @@ struct FrameResult {
   double chainage_m = 0.0;
   rr::RailDetection det;
   double angle_err_rad = 0.0, offset_err_m = 0.0;  // found frames only
+  // Signed tilt error about the track axis (rad, found frames only): the detected plane's lateral
+  // axis (n x along, pointing left) along the true normal, i.e. the cross-level error as
+  // factors::CrossLevelFactor sees it (> 0: the left rail appears higher).
+  double cross_level_err_rad = 0.0;
 };
 
 // A found plane is "bad" when its error is inconsistent with its own suggested sigma (beyond
@@ -79,11 +84,15 @@ struct Summary {
 
 class SimRail {
  public:
-  explicit SimRail(const std::string& preset) : sc_(rs::test::loadPreset(preset)) {
+  // `edit` may change the scenario (e.g. its rig) and the extractor's configuration first.
+  explicit SimRail(const std::string& preset,
+                   const std::function<void(rs::Scenario&, rr::RailExtractorConfig&)>& edit = {})
+      : sc_(rs::test::loadPreset(preset)) {
+    rr::RailExtractorConfig c;
+    if (edit) edit(sc_, c);
     world_ = std::make_unique<rs::World>(sc_);
     scene_ = std::make_unique<rs::Scene>(world_->track(), sc_.scene, sc_.seed);
     lidar_ = std::make_unique<rs::LidarModel>(sc_.rig.lidar, sc_.seed);
-    rr::RailExtractorConfig c;
     c.T_track_l = sc_.rig.T_v_b * sc_.rig.T_b_l;  // nominal mounting from the rig
     extractor_ = std::make_unique<rr::RailExtractor>(c);
   }
@@ -92,7 +101,8 @@ class SimRail {
   const rr::RailExtractor& extractor() const { return *extractor_; }
 
   // The moving vehicle's frame starting at t; deskewed to the frame start, or raw.
-  FrameResult movingFrame(double t, bool deskew) const {
+  // `other`: an extractor of the same mounting to run instead of the fixture's.
+  FrameResult movingFrame(double t, bool deskew, const rr::RailExtractor* other = nullptr) const {
     const rs::Trajectory& traj = world_->trajectory();
     auto T_w_l = [&](double tt) { return traj.imuPose(tt) * sc_.rig.T_b_l; };
     const double s = traj.state(t).chainage_m;
@@ -110,7 +120,7 @@ class SimRail {
     } else {
       T_l_w_truth = T_w_l(t + 0.5 * f.duration_s).inverse();  // raw: the sensor mid-frame
     }
-    return evaluate(f, s, T_l_w_truth);
+    return evaluate(f, s, T_l_w_truth, other ? *other : *extractor_);
   }
 
   // A standing vehicle on the design centreline at chainage s (turnout scans).
@@ -121,7 +131,7 @@ class SimRail {
     T_w_v.translation() = tr.centreline(s);
     const Eigen::Isometry3d T_w_l = T_w_v * sc_.rig.T_v_b * sc_.rig.T_b_l;
     const raillomer::io::LidarFrame f = lidar_->frame(t, view(s), [&](double) { return T_w_l; });
-    return evaluate(f, s, T_w_l.inverse());
+    return evaluate(f, s, T_w_l.inverse(), *extractor_);
   }
 
  private:
@@ -129,10 +139,11 @@ class SimRail {
   // beyond are dropped, which changes nothing on the track bed) to keep the test fast.
   rs::SceneView view(double s) const { return scene_->view(s - 20.0, s + 120.0); }
 
-  FrameResult evaluate(const raillomer::io::LidarFrame& f, double s_v, const Eigen::Isometry3d& T_l_w) const {
+  FrameResult evaluate(const raillomer::io::LidarFrame& f, double s_v, const Eigen::Isometry3d& T_l_w,
+                       const rr::RailExtractor& extractor) const {
     FrameResult r;
     r.chainage_m = s_v;
-    r.det = extractor_->extract(f);
+    r.det = extractor.extract(f);
     if (!r.det.found()) return r;
     // Truth plane over the chainage interval of the rail points (T's x is along the track from
     // the vehicle origin, which is on the centreline at s_v).
@@ -147,6 +158,8 @@ class SimRail {
     REQUIRE(rr::fitPlaneLeastSquares(heads_l, &n, &d));
     r.angle_err_rad = std::atan2(r.det.n_l.cross(n).norm(), r.det.n_l.dot(n));
     r.offset_err_m = std::abs(r.det.d_l - d);
+    const Eigen::Vector3d along_l = T_l_w.linear() * world_->track().frame(s_v).col(0);
+    r.cross_level_err_rad = r.det.n_l.cross(along_l).normalized().dot(n);
     return r;
   }
 
@@ -180,6 +193,49 @@ TEST_CASE("rail plane on simulated straight-track frames between platforms", "[r
   // A straight plain line with platforms beside it: the rails are in view in every frame; a frame
   // may be refused when the 0.1 s pattern leaves a rail with too few or too short a run of points.
   CHECK(sum.found >= 0.85 * sum.frames);
+}
+
+TEST_CASE("a LiDAR beside the track: the plane through the outer half of each rail head is level, all points tilt it",
+          "[rail][sim]") {
+  // sim-test-straight with the rig of sim-ch-*: the LiDAR 1.2 m left of the centre line, 0.45 m
+  // outside the left rail. With every rail point in the plane (plane_outward_margin_m < 0, the
+  // shipped value) the right rail comes out low: the plane's cross level is off by a few mrad, the
+  // same sign in every frame. A consecutive-frame rail-plane factor (eq. 15) does not see a
+  // constant error; factors::CrossLevelFactor, which holds the plane level on a straight, does.
+  // plane_outward_margin_m 0 (the outer half of each head: clear of the gauge faces, which the
+  // LiDAR sees on the far rail) removes most of it. (Measured: the half of each head away from
+  // the LiDAR, i.e. the left rail's inner half here, left 1.5 mrad; the outer halves 0.3 mrad.)
+  rr::RailExtractorConfig outer;
+  const SimRail sim("sim-test-straight", [&](rs::Scenario& s, rr::RailExtractorConfig& c) {
+    s.rig = rs::test::loadPreset("sim-ch-short").rig;
+    outer = c;
+    outer.plane_outward_margin_m = 0.0;
+  });
+  outer.T_track_l = sim.scenario().rig.T_v_b * sim.scenario().rig.T_b_l;
+  REQUIRE(std::abs(outer.T_track_l.translation().y() - 1.2) < 0.05);
+  const rr::RailExtractor outer_extractor(outer);
+  Summary all_sum, outer_sum;
+  double all_mean = 0.0, outer_mean = 0.0;
+  for (double t = 1.0; t < 28.0; t += 0.5) {
+    const FrameResult a = sim.movingFrame(t, true);
+    const FrameResult b = sim.movingFrame(t, true, &outer_extractor);
+    all_sum.add(a);
+    outer_sum.add(b);
+    if (a.det.found()) all_mean += a.cross_level_err_rad;
+    if (b.det.found()) outer_mean += b.cross_level_err_rad;
+  }
+  all_sum.print("beside the track, all points");
+  outer_sum.print("beside the track, outer halves");
+  REQUIRE(all_sum.found >= 0.85 * all_sum.frames);
+  REQUIRE(outer_sum.found >= 0.85 * outer_sum.frames);
+  all_mean /= all_sum.found;
+  outer_mean /= outer_sum.found;
+  std::printf("[rail][sim] beside the track: mean cross-level error %.2f mrad (all points), %.2f mrad (outer halves)\n",
+              1e3 * all_mean, 1e3 * outer_mean);
+  // One frame's cross-level error scatters by ~3.5 mrad: the mean of ~50 frames by ~0.5 mrad.
+  // Measured 2.77 mrad with all points (5 sigma from 0) and 0.34 mrad with the outer halves.
+  CHECK(all_mean > 1.5e-3);
+  CHECK(std::abs(outer_mean) < 1.0e-3);
 }
 
 TEST_CASE("rail plane on simulated raw (not deskewed) frames", "[rail][sim]") {

@@ -183,6 +183,7 @@ struct OlisStats {
   // HeadingFactor, and how the straights ended (span test, short change test, bias guard).
   std::size_t straights = 0, heading_factors = 0;
   std::size_t straight_exits_span = 0, straight_exits_short = 0, straight_exits_bias = 0;
+  std::size_t level_factors = 0;  // cross-level factors on straights (rail.level_on_straights)
   std::size_t input_points = 0, preprocessed_points = 0, edge_features = 0, plane_features = 0;
   // LiDAR point-slot rate the feature extraction uses: the calibration's lidar.slot_rate_hz when
   // it states one, else the configuration's lidar.features.slot_rate_hz.

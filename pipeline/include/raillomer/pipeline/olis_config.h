@@ -248,6 +248,16 @@ struct OlisRailConfig {
   RailPoints rail_points = RailPoints::kOff;
   bool railPointsOn() const { return rail_points != RailPoints::kOff; }
   double rail_point_leaf_m = 0.5;
+  // On a recognised straight (straight_track.enabled) the rails' plane is level across the track
+  // (a straight is laid without cant): each state whose rails were found gets a CrossLevelFactor
+  // (factors/cross_level.h) holding the plane's lateral axis horizontal in W, with the detection's
+  // angular sigma times sigma_scale. That gives the LiDAR's roll in W absolutely, which the
+  // consecutive-frame rail plane (eq. 15) cannot. The factor goes to the state level_delay_states
+  // states back, and only when the straight has lasted since: a straight is recognised late when
+  // a curve's transition begins (straight_track.h: up to ~20 m into an 80 m transition on
+  // sim-hq-long, where the cant is already a fifth of the full one). Must be below window.states.
+  bool level_on_straights = false;
+  int level_delay_states = 0;
 };
 
 struct OlisConfig {
