@@ -17,6 +17,7 @@
 #include "raillomer/graph/jacobian_checker.h"
 #include "raillomer/graph/so3.h"
 #include "raillomer/graph/values.h"
+#include "solve_test_util.h"
 #include "raillomer_catch.h"  // last: see tests/support/raillomer_catch.h
 
 namespace {
@@ -127,13 +128,7 @@ TEST_CASE("between_pose chain with a loop closure: solve recovers the truth", "[
   }
   g.add(std::make_shared<factors::BetweenPoseFactor>(X(0), X(4), truth[0].inverse() * truth[4], noise));
   v.setConstant(X(0), true);
-  SolverOptions o;
-  o.linear_solver = LinearSolver::DenseQR;
-  o.max_iterations = 50;
-  o.function_tolerance = 1e-14;
-  o.gradient_tolerance = 1e-14;
-  o.parameter_tolerance = 1e-12;
-  const SolveSummary s = g.solve(v, o);
+  const SolveSummary s = g.solve(v, test::exactSolveOptions());
   INFO(s.report);
   REQUIRE(s.usable);
   for (int i = 0; i < 5; ++i) {

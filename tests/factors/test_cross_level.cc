@@ -23,6 +23,7 @@
 #include "raillomer/graph/so3.h"
 #include "raillomer/graph/values.h"
 #include "lidar_test_util.h"
+#include "solve_test_util.h"
 #include "raillomer_catch.h"  // last: see tests/support/raillomer_catch.h
 
 namespace {
@@ -34,23 +35,13 @@ Eigen::Isometry3d randomPose(std::mt19937_64& rng, double pos_sigma_m, double ro
   return test::randomPose(rng, rot_sigma_rad, pos_sigma_m);
 }
 
-double rotationError(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
-  return so3::log<double>(Eigen::Matrix3d(a.linear().transpose() * b.linear())).norm();
-}
-
 // Lateral axes in B: the longitudinal rig's left (y of B), the lateral rig's (x of B), and an
 // arbitrary non-unit one.
 const std::vector<Eigen::Vector3d> kAxes{Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(),
                                          Eigen::Vector3d(0.5, 2.0, -0.3)};
 constexpr double kSigma = 0.004;  // rad: twice the rail detection's 2 mrad floor, as OLIS weights it
 
-double residualAt(const factors::CrossLevelFactor& f, const Eigen::Isometry3d& T) {
-  const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T);
-  const double* params[] = {x.data()};
-  double r = NAN;
-  REQUIRE(f.evaluate(params, &r, nullptr));
-  return r;
-}
+double residualAt(const factors::CrossLevelFactor& f, const Eigen::Isometry3d& T) { return test::scalarResidualAt(f, T); }
 
 }  // namespace
 
@@ -169,30 +160,9 @@ TEST_CASE("cross-level factors fix the roll that position fixes along a straight
       // Start ~0.1 m and ~0.05 rad (3 deg) off.
       v->insertPose(X(i), truth[i] * randomPose(rng, 0.1, 0.05));
     }
-    SolverOptions o;
-    o.linear_solver = LinearSolver::DenseQR;
-    o.max_iterations = 50;
-    o.function_tolerance = 1e-14;
-    o.gradient_tolerance = 1e-14;
-    o.parameter_tolerance = 1e-12;
-    return g.solve(*v, o);
+    return g.solve(*v, test::exactSolveOptions());
   };
-  Values v;
-  const SolveSummary s = solve(true, &v);
-  INFO(s.report);
-  REQUIRE(s.usable);
-  for (int i = 0; i < 5; ++i) {
-    INFO("pose " << i);
-    // Exact measurements: the optimum is the truth; the converged solve reaches it to ~1e-9.
-    REQUIRE((v.pose(X(i)).translation() - truth[i].translation()).norm() < 1e-6);  // m
-    REQUIRE(rotationError(v.pose(X(i)), truth[i]) < 1e-6);                        // rad
-  }
-  // Without them the roll about the line keeps the start's error.
-  Values w;
-  solve(false, &w);
-  double worst = 0.0;
-  for (int i = 0; i < 5; ++i) worst = std::max(worst, rotationError(w.pose(X(i)), truth[i]));
-  REQUIRE(worst > 1e-3);
+  test::requireFactorFixesTheFreeDirection(solve, truth);
 }
 
 TEST_CASE("cross-level analytic and AutoDiff reference agree on residual and ambient Jacobian",
@@ -208,17 +178,8 @@ TEST_CASE("cross-level analytic and AutoDiff reference agree on residual and amb
     const FactorCostFunction analytic(f);
     ceres::AutoDiffCostFunction<reference::CrossLevelResidual, 1, 7> autodiff(
         new reference::CrossLevelResidual{axis, ref, 1.0 / kSigma});
-    const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T);
-    const double* params[] = {x.data()};
-    double ra = 0.0, rd = 0.0;
-    Eigen::Matrix<double, 1, 7> Ja, Jd;
-    double* ja[] = {Ja.data()};
-    double* jd[] = {Jd.data()};
-    REQUIRE(analytic.Evaluate(params, &ra, ja));
-    REQUIRE(autodiff.Evaluate(params, &rd, jd));
-    INFO("point " << i << "\nanalytic " << Ja << "\nautodiff " << Jd);
+    INFO("point " << i);
     // Same arithmetic up to the order of operations; whitened entries up to 1/sigma = 250.
-    REQUIRE(std::abs(ra - rd) < 1e-10 * (1.0 + std::abs(rd)));
-    REQUIRE((Ja - Jd).cwiseAbs().maxCoeff() < 1e-10 * (1.0 + Jd.cwiseAbs().maxCoeff()));
+    test::requireSameOnPose<1>(analytic, autodiff, poseToAmbient(T));
   }
 }

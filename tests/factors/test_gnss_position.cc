@@ -18,6 +18,7 @@
 #include "raillomer/graph/jacobian_checker.h"
 #include "raillomer/graph/so3.h"
 #include "raillomer/graph/values.h"
+#include "solve_test_util.h"
 #include "raillomer_catch.h"  // last: see tests/support/raillomer_catch.h
 
 namespace {
@@ -114,13 +115,7 @@ TEST_CASE("gnss_position with lever arm and between factors: solve recovers the 
     // Start 0.5 m and ~0.35 rad (20 deg) off on average.
     v.insertPose(X(i), truth[i] * randomPose(rng, 0.3, 0.2));
   }
-  SolverOptions o;
-  o.linear_solver = LinearSolver::DenseQR;
-  o.max_iterations = 50;
-  o.function_tolerance = 1e-14;
-  o.gradient_tolerance = 1e-14;
-  o.parameter_tolerance = 1e-12;
-  const SolveSummary s = g.solve(v, o);
+  const SolveSummary s = g.solve(v, test::exactSolveOptions());
   INFO(s.report);
   REQUIRE(s.usable);
   for (int i = 0; i < 6; ++i) {

@@ -21,6 +21,7 @@
 #include "raillomer/graph/so3.h"
 #include "raillomer/graph/values.h"
 #include "lidar_test_util.h"
+#include "solve_test_util.h"
 #include "raillomer_catch.h"  // last: see tests/support/raillomer_catch.h
 
 namespace {
@@ -30,10 +31,6 @@ using namespace raillomer;
 // Position sigma first, as the other factor tests write it (lidar_test_util.h takes rotation first).
 Eigen::Isometry3d randomPose(std::mt19937_64& rng, double pos_sigma_m, double rot_sigma_rad) {
   return test::randomPose(rng, rot_sigma_rad, pos_sigma_m);
-}
-
-double rotationError(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
-  return so3::log<double>(Eigen::Matrix3d(a.linear().transpose() * b.linear())).norm();
 }
 
 // The forward axis of the odometer frames the rigs use (x of B, and a mounting turned by 90 deg
@@ -48,13 +45,7 @@ double horizontalLength(const Eigen::Isometry3d& T, const Eigen::Vector3d& axis)
   return (T.linear() * axis.normalized()).head<2>().norm();
 }
 
-double residualAt(const factors::HeadingFactor& f, const Eigen::Isometry3d& T) {
-  const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T);
-  const double* params[] = {x.data()};
-  double r = NAN;
-  REQUIRE(f.evaluate(params, &r, nullptr));
-  return r;
-}
+double residualAt(const factors::HeadingFactor& f, const Eigen::Isometry3d& T) { return test::scalarResidualAt(f, T); }
 
 }  // namespace
 
@@ -173,31 +164,9 @@ TEST_CASE("heading factors fix the rotation that two position fixes leave free: 
       // Start ~0.2 m and ~0.1 rad (6 deg) off.
       v->insertPose(X(i), truth[i] * randomPose(rng, 0.1, 0.05));
     }
-    SolverOptions o;
-    o.linear_solver = LinearSolver::DenseQR;
-    o.max_iterations = 50;
-    o.function_tolerance = 1e-14;
-    o.gradient_tolerance = 1e-14;
-    o.parameter_tolerance = 1e-12;
-    return g.solve(*v, o);
+    return g.solve(*v, test::exactSolveOptions());
   };
-  Values v;
-  const SolveSummary s = solve(true, &v);
-  INFO(s.report);
-  REQUIRE(s.usable);
-  for (int i = 0; i < 5; ++i) {
-    INFO("pose " << i);
-    // Exact measurements: the optimum is the truth; the converged solve reaches it to ~1e-9.
-    REQUIRE((v.pose(X(i)).translation() - truth[i].translation()).norm() < 1e-6);  // m
-    REQUIRE(rotationError(v.pose(X(i)), truth[i]) < 1e-6);                        // rad
-  }
-  // Without them the free rotation about the chord keeps the start's error: the heading factors
-  // are what fixes it (the LM damping keeps the step finite, so the solve still ends).
-  Values w;
-  solve(false, &w);
-  double worst = 0.0;
-  for (int i = 0; i < 5; ++i) worst = std::max(worst, rotationError(w.pose(X(i)), truth[i]));
-  REQUIRE(worst > 1e-3);
+  test::requireFactorFixesTheFreeDirection(solve, truth);
 }
 
 TEST_CASE("heading analytic and AutoDiff reference agree on residual and ambient Jacobian", "[factors][heading]") {
@@ -213,18 +182,9 @@ TEST_CASE("heading analytic and AutoDiff reference agree on residual and ambient
     const FactorCostFunction analytic(f);
     ceres::AutoDiffCostFunction<reference::HeadingResidual, 1, 7> autodiff(
         new reference::HeadingResidual{axis.normalized(), ref, 1.0 / kSigma});
-    const Eigen::Matrix<double, 7, 1> x = poseToAmbient(T);
-    const double* params[] = {x.data()};
-    double ra = 0.0, rd = 0.0;
-    Eigen::Matrix<double, 1, 7> Ja, Jd;
-    double* ja[] = {Ja.data()};
-    double* jd[] = {Jd.data()};
-    REQUIRE(analytic.Evaluate(params, &ra, ja));
-    REQUIRE(autodiff.Evaluate(params, &rd, jd));
-    INFO("point " << i << "\nanalytic " << Ja << "\nautodiff " << Jd);
+    INFO("point " << i);
     // Same arithmetic up to the order of operations; whitened entries up to ~1/(0.1 sigma) = 5e3,
     // so 1e-10 relative to the entry size.
-    REQUIRE(std::abs(ra - rd) < 1e-10 * (1.0 + std::abs(rd)));
-    REQUIRE((Ja - Jd).cwiseAbs().maxCoeff() < 1e-10 * (1.0 + Jd.cwiseAbs().maxCoeff()));
+    test::requireSameOnPose<1>(analytic, autodiff, poseToAmbient(T));
   }
 }
