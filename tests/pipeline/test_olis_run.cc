@@ -583,15 +583,17 @@ TEST_CASE("on a straight the cross-level factor makes the roll absolute: a turn-
   config.straight_track.short_window_m = 15.0;
   // Solved to convergence: with the shipped 4 LM iterations per frame the roll moves towards the
   // truth at ~0.17 mg of bias per second only (measured: 4.5 -> 3.5 mrad by the end of the
-  // straight; RESULTS, "Converged window solves").
+  // straight; RESULTS, "The rail plane as a level reference on straights, and converged window
+  // solves").
   config.solver.max_iterations = 30;
   config.rail.level_on_straights = true;
   config.rail.level_delay_states = 7;
   const RunResult on = run(config, rec);
   config.rail.level_on_straights = false;
   const RunResult off = run(config, rec);
-  // Roll error (rad) of the last states with speed >= 3 m/s (the straight recognised, before the
-  // braking's end): the component of the tilt error about B's x (the forward axis of this rig).
+  // Mean roll error (rad) of the states from t = 20 s with speed >= 3 m/s (the straight
+  // recognised, before the braking's end): the component of the tilt error about B's x (the
+  // forward axis of this rig).
   auto rollError = [&](const RunResult& r) {
     double sum = 0.0;
     int n = 0;
