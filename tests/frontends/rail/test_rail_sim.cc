@@ -202,9 +202,9 @@ TEST_CASE("a LiDAR beside the track: the plane through the outer half of each ra
   // shipped value) the right rail comes out low: the plane's cross level is off by a few mrad, the
   // same sign in every frame. A consecutive-frame rail-plane factor (eq. 15) does not see a
   // constant error; factors::CrossLevelFactor, which holds the plane level on a straight, does.
-  // plane_outward_margin_m 0 (the outer half of each head: clear of the gauge faces, which the
-  // LiDAR sees on the far rail) removes most of it. (Measured: the half of each head away from
-  // the LiDAR, i.e. the left rail's inner half here, left 1.5 mrad; the outer halves 0.3 mrad.)
+  // plane_outward_margin_m 0 (the outer half of each head, clear of the gauge faces) removes most
+  // of it: the inner halves carry the bias. (Measured: the half of each head away from the LiDAR,
+  // i.e. the left rail's inner half here, left 1.5 mrad; the outer halves 0.3 mrad.)
   rr::RailExtractorConfig outer;
   const SimRail sim("sim-test-straight", [&](rs::Scenario& s, rr::RailExtractorConfig& c) {
     s.rig = rs::test::loadPreset("sim-ch-short").rig;

@@ -125,8 +125,8 @@ struct RailExtractorConfig {
   // What the faces do to the cross level (the plane's tilt about the track axis) is a constant
   // bias, which the consecutive-frame rail-plane factor does not see but a level reference does
   // (factors/cross_level.h): ~0.1 mrad for the centred LiDAR of sim-hq-*, 2.8 mrad for the LiDAR
-  // 1.2 m beside the track of sim-ch-* (the far rail's gauge face), 0.3 mrad there with the outer
-  // halves (margin 0; test_rail_sim.cc).
+  // 1.2 m beside the track of sim-ch-* (carried by the heads' inner halves), 0.3 mrad there with
+  // the outer halves (margin 0; test_rail_sim.cc).
   double plane_outward_margin_m = -1.0;
   double min_common_length_m = 3.0;  // both rails must have points over this much common x range:
                                      //   a shorter base leaves the along-track tilt to one rail
