@@ -990,10 +990,8 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
         const lidar::Matrix6d H = informationAt(lidar_factors, T_init);
         const Eigen::Vector3d fwd_w = T_init.rotation() * forward_b;
         if (lidar::isCorridor(H, fwd_w, config.lidar.along_track_corridor_ratio)) {
-          const Eigen::Vector3d along_w = Eigen::Vector3d(fwd_w.x(), fwd_w.y(), 0.0).normalized();
-          const Eigen::Vector3d left_w(-along_w.y(), along_w.x(), 0.0);
-          Eigen::Matrix3d R_w_track;  // columns: along, left, up (W)
-          R_w_track << along_w, left_w, Eigen::Vector3d::UnitZ();
+          // isCorridor holds only when the frame exists. Columns: along, left, up (W).
+          const Eigen::Matrix3d R_w_track = *lidar::horizontalTrackFrame(fwd_w);
           const auto J = lidar::marginalRows(H, R_w_track, T_init.rotation(), kKeepAllButAlong, 1.0);
           lidar_factors.clear();
           if (J) lidar_factors.push_back(linearPosePrior("lidar_without_along", X(k), T_init, *J));

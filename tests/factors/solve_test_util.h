@@ -10,6 +10,7 @@
 #include <ceres/cost_function.h>
 
 #include "raillomer/graph/factor.h"
+#include "raillomer/graph/jacobian_checker.h"
 #include "raillomer/graph/key.h"
 #include "raillomer/graph/so3.h"
 #include "raillomer/graph/solver_options.h"
@@ -28,6 +29,19 @@ inline SolverOptions exactSolveOptions() {
   o.gradient_tolerance = 1e-14;
   o.parameter_tolerance = 1e-12;
   return o;
+}
+
+// The generic Jacobian checker on a factor of the one pose block `key`, at 100 random points
+// around `base` (tangent sigma `rot_sigma` for every component), default tolerances.
+inline void requirePoseJacobiansPass(const Factor& f, Key key, const Eigen::Isometry3d& base, double rot_sigma,
+                                     std::uint64_t seed) {
+  const JacobianCheckReport report =
+      checkJacobiansAtRandomPoints(f, {Eigen::VectorXd(poseToAmbient(base))}, {rot_sigma}, 100, seed);
+  INFO("sigma " << rot_sigma << "\n" << report.summary());
+  REQUIRE(report.ok);
+  REQUIRE(report.points == 100);
+  REQUIRE(report.blocks.size() == 1);
+  REQUIRE(report.blocks[0].key == key);
 }
 
 // The residual of a 1-row factor on one pose block at T (no Jacobians).

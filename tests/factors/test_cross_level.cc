@@ -52,15 +52,10 @@ TEST_CASE("cross-level Jacobians pass the generic checker at small and large rot
       const Eigen::Isometry3d base = randomPose(rng, 100.0, 2.0);
       const double ref = 0.3 * std::tanh(factors::crossLevelOf(base.linear(), axis));  // any value in (-1, 1)
       factors::CrossLevelFactor f(X(3), axis, ref, NoiseModel::isotropic(1, kSigma));
-      const JacobianCheckReport report =
-          checkJacobiansAtRandomPoints(f, {Eigen::VectorXd(poseToAmbient(base))}, {rot_sigma}, 100, 912);
-      INFO("axis " << axis.transpose() << " sigma " << rot_sigma << "\n" << report.summary());
+      INFO("axis " << axis.transpose());
       // Default tolerances (abs 1e-6, rel 1e-5; jacobian_checker.h): the residual is a component
       // of a rotated unit vector, curvature <= 1, so central differences are good to ~1e-9.
-      REQUIRE(report.ok);
-      REQUIRE(report.points == 100);
-      REQUIRE(report.blocks.size() == 1);
-      REQUIRE(report.blocks[0].key == X(3));
+      test::requirePoseJacobiansPass(f, X(3), base, rot_sigma, 912);
     }
   }
 }

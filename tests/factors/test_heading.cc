@@ -62,16 +62,11 @@ TEST_CASE("heading Jacobians pass the generic checker at small and large rotatio
       } while (horizontalLength(base, axis) < 0.5);
       const double ref = factors::headingOf(base.linear(), axis) + 0.3;
       factors::HeadingFactor f(X(2), axis, ref, NoiseModel::isotropic(1, kSigma));
-      const JacobianCheckReport report =
-          checkJacobiansAtRandomPoints(f, {Eigen::VectorXd(poseToAmbient(base))}, {rot_sigma}, 100, 902);
-      INFO("axis " << axis.transpose() << " sigma " << rot_sigma << "\n" << report.summary());
+      INFO("axis " << axis.transpose());
       // Default tolerances (abs 1e-6, rel 1e-5; jacobian_checker.h): atan2 of a unit vector
       // whose horizontal part is >= ~0.1 at the sampled points has curvature <= ~1e2, so
       // central differences are good to ~1e-8.
-      REQUIRE(report.ok);
-      REQUIRE(report.points == 100);
-      REQUIRE(report.blocks.size() == 1);
-      REQUIRE(report.blocks[0].key == X(2));
+      test::requirePoseJacobiansPass(f, X(2), base, rot_sigma, 902);
     }
   }
 }

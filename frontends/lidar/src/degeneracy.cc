@@ -134,12 +134,19 @@ double translationInformationShare(const Matrix6d& H, const Eigen::Vector3d& u_w
   return std::clamp(u.dot(Htt * u) / trace, 0.0, 1.0);
 }
 
-bool isCorridor(const Matrix6d& H, const Eigen::Vector3d& forward_w, double ratio) {
+std::optional<Eigen::Matrix3d> horizontalTrackFrame(const Eigen::Vector3d& forward_w) {
   const Eigen::Vector3d horizontal_w(forward_w.x(), forward_w.y(), 0.0);
-  if (!(ratio > 0.0) || !horizontal_w.allFinite() || !(horizontal_w.norm() > 1e-9)) return false;
+  if (!horizontal_w.allFinite() || !(horizontal_w.norm() > 1e-9)) return std::nullopt;
   const Eigen::Vector3d along_w = horizontal_w.normalized();
-  const Eigen::Vector3d left_w(-along_w.y(), along_w.x(), 0.0);
-  return translationInformationShare(H, along_w) < ratio * translationInformationShare(H, left_w);
+  Eigen::Matrix3d R_w_track;
+  R_w_track << along_w, Eigen::Vector3d(-along_w.y(), along_w.x(), 0.0), Eigen::Vector3d::UnitZ();
+  return R_w_track;
+}
+
+bool isCorridor(const Matrix6d& H, const Eigen::Vector3d& forward_w, double ratio) {
+  const std::optional<Eigen::Matrix3d> R_w_track = horizontalTrackFrame(forward_w);
+  if (!(ratio > 0.0) || !R_w_track) return false;
+  return translationInformationShare(H, R_w_track->col(0)) < ratio * translationInformationShare(H, R_w_track->col(1));
 }
 
 std::optional<Eigen::MatrixXd> marginalRows(const Matrix6d& H, const Eigen::Matrix3d& R_w_a,

@@ -433,4 +433,13 @@ TEST_CASE("a tunnel is a corridor along its axis, a box room along none of its a
   CHECK_FALSE(isCorridor(tunnel.matrix(), Eigen::Vector3d::UnitX(), 0.0));
   CHECK_FALSE(isCorridor(tunnel.matrix(), Eigen::Vector3d::UnitZ(), 0.1));
   CHECK_FALSE(isCorridor(tunnel.matrix(), Eigen::Vector3d(NAN, 0.0, 0.0), 0.1));
+  // The track frame it judges on: along = the horizontal part of the axis, left of it, up.
+  const auto R = raillomer::lidar::horizontalTrackFrame(Eigen::Vector3d(3.0, 4.0, 1.0));
+  REQUIRE(R);
+  CHECK((R->col(0) - Eigen::Vector3d(0.6, 0.8, 0.0)).norm() < 1e-15);
+  CHECK((R->col(1) - Eigen::Vector3d(-0.8, 0.6, 0.0)).norm() < 1e-15);
+  CHECK(R->col(2) == Eigen::Vector3d::UnitZ());
+  CHECK(std::abs(R->determinant() - 1.0) < 1e-15);
+  CHECK_FALSE(raillomer::lidar::horizontalTrackFrame(Eigen::Vector3d::UnitZ()));
+  CHECK_FALSE(raillomer::lidar::horizontalTrackFrame(Eigen::Vector3d(NAN, 0.0, 0.0)));
 }

@@ -108,6 +108,11 @@ std::optional<Eigen::MatrixXd> marginalRows(const Matrix6d& H, const Eigen::Matr
 // vector (it is normalised).
 double translationInformationShare(const Matrix6d& H, const Eigen::Vector3d& u_w);
 
+// The horizontal track frame in W of a forward axis forward_w: columns along (its horizontal
+// part, normalised), left (along turned 90 deg about W's z), up (W's z). Empty when forward_w has
+// no horizontal part (or is not finite).
+std::optional<Eigen::Matrix3d> horizontalTrackFrame(const Eigen::Vector3d& forward_w);
+
 // A corridor: H's translation information along the track (the horizontal part of forward_w, W's
 // z up) less than `ratio` times that across it (horizontal, left of it), by
 // translationInformationShare. Tunnel walls give ~0.01 along and ~0.7 across; open country's bed
