@@ -213,8 +213,15 @@ struct Olis::Impl {
   Eigen::Isometry3d last_keyframe_pose = Eigen::Isometry3d::Identity();
   double last_keyframe_t = 0.0;
   bool stood_since_keyframe = false;  // every frame since the last keyframe (and it) was standing
-  bool prev_rail_valid = false;
-  rail::RailDetection prev_rail;
+  // The last rail.plane_baseline_states states' detections (has_rail false: none found), oldest
+  // first: the rail-plane factor's partners.
+  struct RecentRail {
+    std::uint64_t id;
+    bool has_rail;
+    rail::RailDetection rail;
+  };
+  std::deque<RecentRail> recent_rails;
+  void rememberRail(std::uint64_t id, const LidarResult& lr);
   // States on the current straight waiting for their cross-level factor (rail.level_on_straights,
   // rail.level_delay_states): id, the rail plane's lateral axis in B, its sigma.
   struct PendingLevel {
@@ -638,8 +645,7 @@ bool Olis::Impl::initialize(const io::LidarFrame& f) {
   // First keyframe.
   info[k].keyframe = true;
   keyframeAndMap(k, lr);
-  prev_rail_valid = lr.has_rail;
-  prev_rail = lr.rail;
+  rememberRail(k, lr);
   timing.wall_ms = msSince(t_frame);
   stats.timing.push_back(timing);
   next_progress_t = t1 + config.progress_interval_s;
@@ -1012,20 +1018,23 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
   window->addFactor(std::make_shared<factors::ImuOdomFactor>(i, k, pre));
   for (auto& fac : lidar_factors) window->addFactor(fac);
   stats.lidar_factors += lidar_factors.size();
-  if (config.use_rail_plane && lr.has_rail && prev_rail_valid) {
-    const double sa = config.rail.sigma_scale *
-                      std::sqrt(prev_rail.sigma_angle_rad * prev_rail.sigma_angle_rad +
-                                lr.rail.sigma_angle_rad * lr.rail.sigma_angle_rad);
-    const double so = config.rail.sigma_scale *
-                      std::sqrt(prev_rail.sigma_offset_m * prev_rail.sigma_offset_m +
-                                lr.rail.sigma_offset_m * lr.rail.sigma_offset_m);
-    window->addFactor(std::make_shared<factors::RailPlaneFactor>(
-        X(i), X(k), prev_rail.n_l, prev_rail.d_l, lr.rail.n_l, lr.rail.d_l, T_b_l,
-        NoiseModel::diagonal(Eigen::Vector3d(sa, sa, so)), RobustKernel::huber(config.rail.huber_scale)));
-    ++stats.rail_factors;
+  if (config.use_rail_plane && lr.has_rail) {
+    // The partner: the oldest detection within rail.plane_baseline_states states back.
+    const auto partner = std::find_if(recent_rails.begin(), recent_rails.end(),
+                                      [](const RecentRail& r) { return r.has_rail; });
+    if (partner != recent_rails.end()) {
+      const rail::RailDetection& pr = partner->rail;
+      const double sa = config.rail.sigma_scale * std::sqrt(pr.sigma_angle_rad * pr.sigma_angle_rad +
+                                                            lr.rail.sigma_angle_rad * lr.rail.sigma_angle_rad);
+      const double so = config.rail.sigma_scale * std::sqrt(pr.sigma_offset_m * pr.sigma_offset_m +
+                                                            lr.rail.sigma_offset_m * lr.rail.sigma_offset_m);
+      window->addFactor(std::make_shared<factors::RailPlaneFactor>(
+          X(partner->id), X(k), pr.n_l, pr.d_l, lr.rail.n_l, lr.rail.d_l, T_b_l,
+          NoiseModel::diagonal(Eigen::Vector3d(sa, sa, so)), RobustKernel::huber(config.rail.huber_scale)));
+      ++stats.rail_factors;
+    }
   }
-  prev_rail_valid = lr.has_rail;
-  prev_rail = lr.rail;
+  rememberRail(k, lr);
   if (straight_detector) {
     // The gyro's heading increment over this frame (the prediction's rotation against state
     // i's, current bias) and the predicted distance: the detector judges straightness from the
@@ -1121,6 +1130,11 @@ void Olis::Impl::marginalizeIfFull(OlisFrameTiming* timing) {
     window->marginalizeOldest();
   }
   timing->marginalization_ms += msSince(t0);
+}
+
+void Olis::Impl::rememberRail(std::uint64_t id, const LidarResult& lr) {
+  recent_rails.push_back({id, lr.has_rail, lr.rail});
+  while (recent_rails.size() > static_cast<size_t>(config.rail.plane_baseline_states)) recent_rails.pop_front();
 }
 
 void Olis::Impl::progress(double t) {

@@ -379,6 +379,8 @@ OlisConfig loadOlisConfig(const std::string& path) {
                         "false while straight_track.enabled is false (the straights are what it needs)", "true");
     c.rail.level_delay_states =
         s.integer("level_delay_states", "an integer from 0 to window.states - 1", 0, c.window_states - 1);
+    c.rail.plane_baseline_states =
+        s.integer("plane_baseline_states", "an integer from 1 to window.states - 1", 1, c.window_states - 1);
     YamlSection m = s.section("track_mountings");
     for (const std::string& rig : m.keys()) c.rail.track_mountings[rig] = m.transform(rig);
     m.finish();

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,7 @@ constexpr double kDataS = 10.0;
 struct Recording {
   std::vector<raillomer::io::SensorMessage> messages;
   std::vector<raillomer::io::StampedPose> truth;  // every 4th IMU tick (100 Hz)
+  std::vector<Eigen::Vector3d> truth_v_w;          // the velocity at the same ticks
   raillomer::pipeline::OlisRig rig;
   Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();  // the simulated IMU's turn-on bias (B)
 };
@@ -53,7 +55,10 @@ Recording record(const std::string& scenario_name, double seconds,
   std::size_t tick = 0;
   stream.setGroundTruthSink([&](const raillomer::io::GroundTruthState& s) {
     if (tick == 0) r.accel_bias = s.accel_bias;
-    if (tick++ % 4 == 0) r.truth.push_back({s.t, s.p_w_b, s.q_w_b});
+    if (tick++ % 4 == 0) {
+      r.truth.push_back({s.t, s.p_w_b, s.q_w_b});
+      r.truth_v_w.push_back(s.v_w);
+    }
   });
   while (auto m = stream.next()) {
     if (raillomer::io::messageTime(*m) > seconds) break;
@@ -626,6 +631,68 @@ TEST_CASE("on a straight the cross-level factor makes the roll absolute: a turn-
   // frames; RESULTS).
   CHECK(std::abs(std::abs(roll_off) - std::abs(rec.accel_bias.y()) / 9.80665) < 1.0e-3);
   CHECK(std::abs(roll_on) < 1.0e-3);
+}
+
+TEST_CASE("a rail-plane baseline of 7 states sees the climb against the track that consecutive frames cannot",
+          "[pipeline][olis][rail]") {
+  // sim-test-straight, the whole 30 s. What the estimate climbs against the track is the body's
+  // velocity along its own up axis, which is ~0 in truth (bounce and irregularity only). The
+  // IMU sees no constant one, the LiDAR's height is withheld outside corridors, and the
+  // odometer's vertical constraint is loosened here tenfold (0.2 m/s/sqrt(Hz)) so that the rail
+  // plane is what holds it. Over one frame a climb of a few cm/s changes the LiDAR's height over
+  // the rails by a few mm against the pair's 2.8 cm offset sigma; over 7 frames by seven times that.
+  const Recording rec = record("sim-test-straight", 1e9);
+  REQUIRE(rec.truth_v_w.size() == rec.truth.size());
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  REQUIRE(config.rail.plane_baseline_states == 1);  // shipped: consecutive frames, as the paper
+  config.odom_vertical_noise_density = 0.2;
+  config.rail.plane_baseline_states = 7;
+  const RunResult seven = run(config, rec);
+  config.rail.plane_baseline_states = 1;
+  const RunResult one = run(config, rec);
+  config.use_rail_plane = false;
+  const RunResult none = run(config, rec);
+  // The error of the velocity along B's z (m/s) over the states at >= 3 m/s, averaged over
+  // each second (10 states): what integrates into height. Its RMS over those seconds. Single
+  // states also carry the body's bounce, which 10 Hz states do not follow (RMS per state: a few
+  // mm/s whatever the factors).
+  auto climbError = [&](const RunResult& r) {
+    std::vector<double> errors;
+    std::size_t g = 0;
+    for (const auto& e : r.states) {
+      if (e.v_w.norm() < 3.0) continue;
+      while (g + 1 < rec.truth.size() && rec.truth[g + 1].t <= e.t + 1e-6) ++g;
+      const double vz_e = (e.T_w_b.linear().transpose() * e.v_w).z();
+      const double vz_t = (rec.truth[g].q.toRotationMatrix().transpose() * rec.truth_v_w[g]).z();
+      errors.push_back(vz_e - vz_t);
+    }
+    REQUIRE(errors.size() > 100);
+    double sum = 0.0;
+    int n = 0;
+    for (std::size_t j = 0; j + 10 <= errors.size(); j += 10) {
+      const double mean = std::accumulate(errors.begin() + j, errors.begin() + j + 10, 0.0) / 10.0;
+      sum += mean * mean;
+      ++n;
+    }
+    return std::sqrt(sum / n);
+  };
+  const double c7 = climbError(seven), c1 = climbError(one), c0 = climbError(none);
+  INFO("climb error RMS " << 1e3 * c7 << " / " << 1e3 * c1 << " / " << 1e3 * c0
+                          << " mm/s (baseline 7 / 1 / no rail plane); vertical RMSE " << seven.ate.vertical_m.rmse
+                          << " / " << one.ate.vertical_m.rmse << " / " << none.ate.vertical_m.rmse << " m; rail factors "
+                          << seven.stats.rail_factors << " / " << one.stats.rail_factors);
+  // Each frame whose rails were found gets one factor when a partner was found in the span: with
+  // 7 states a frame follows a miss more often than with 1.
+  CHECK(one.stats.rail_factors > 200);
+  CHECK(seven.stats.rail_factors >= one.stats.rail_factors);
+  CHECK(none.stats.rail_factors == 0);
+  // Measured: climb error 5.5 / 8.9 / 7.7 mm/s, vertical RMSE 0.038 / 0.071 / 0.063 m. The run is
+  // deterministic (fixed seeds, the same result on any thread count); the bounds keep a margin
+  // of about a fifth of each ratio (0.62, 0.71, 0.54, 0.61) against compiler-level changes.
+  CHECK(c7 < 0.75 * c1);
+  CHECK(c7 < 0.85 * c0);
+  CHECK(seven.ate.vertical_m.rmse < 0.65 * one.ate.vertical_m.rmse);
+  CHECK(seven.ate.vertical_m.rmse < 0.75 * none.ate.vertical_m.rmse);
 }
 
 TEST_CASE("in a tunnel the along-track withholding gives the window the LiDAR's information less the along-track "

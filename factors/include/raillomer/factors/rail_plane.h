@@ -1,5 +1,6 @@
 #pragma once
-// Rail-track plane factor between consecutive LiDAR scans, paper eq. (13)-(15).
+// Rail-track plane factor between two LiDAR scans, paper eq. (13)-(15) (consecutive scans in the
+// paper; OLIS pairs scans up to rail.plane_baseline_states apart, pipeline/olis_config.h).
 //
 // The track plane is detected in the LiDAR frame at scans k and k+1: m_k = (n_k, d_k) in L_k and
 // m_{k+1} = (n_{k+1}, d_{k+1}) in L_{k+1}, unit normal and offset with n.x + d = 0 (the

@@ -258,6 +258,13 @@ struct OlisRailConfig {
   // sim-hq-long, where the cant is already a fifth of the full one). Must be below window.states.
   bool level_on_straights = false;
   int level_delay_states = 0;
+  // The rail-plane factor (eq. 15) pairs each frame's detection with the one plane_baseline_states
+  // states back (the oldest found within that many; 1 = consecutive frames, as in the paper). A
+  // longer baseline sees the LiDAR's height over the rails change by what the estimated motion
+  // climbs against the track over that span, not over one frame: the same detection noise over
+  // N times the signal. The track must stay one plane over the span (its twist in a cant
+  // transition is the model error). Must be below window.states (the partner is still in it).
+  int plane_baseline_states = 1;
 };
 
 struct OlisConfig {
