@@ -122,7 +122,7 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
     // reference on straights").
     CHECK_FALSE(c->rail.level_on_straights);
     CHECK(c->rail.level_delay_states == 0);
-    CHECK(c->rail.plane_baseline_states == 1);
+    CHECK(c->rail.plane_baseline_states == 7);
   }
   CHECK(full.rail.track_mountings.count("sim-hq-longitudinal") == 1);
   CHECK(full.rail.track_mountings.count("sim-ch-lateral") == 1);
@@ -281,9 +281,9 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
   }
   SECTION("rail-plane baseline") {
     // The partner must still be in the window (window.states 8: at most 7 back), and 1 back at least.
-    errorOfEdit(base, "  plane_baseline_states: 1 ", "  plane_baseline_states: 8 ", "olis_plane_baseline",
+    errorOfEdit(base, "  plane_baseline_states: 7 ", "  plane_baseline_states: 8 ", "olis_plane_baseline",
                 "rail.plane_baseline_states");
-    errorOfEdit(base, "  plane_baseline_states: 1 ", "  plane_baseline_states: 0 ", "olis_plane_baseline_zero",
+    errorOfEdit(base, "  plane_baseline_states: 7 ", "  plane_baseline_states: 0 ", "olis_plane_baseline_zero",
                 "rail.plane_baseline_states");
   }
   SECTION("cross level on straights") {

@@ -115,7 +115,8 @@ RunResult run(const OlisConfig& config, const Recording& rec = recording()) {
 
 // config/olis.yaml with the settings that the corridor revision changed back at their earlier
 // values: thin edges off, keyframes 1 m apart everywhere, the LiDAR's height and tilt withheld only
-// while it recedes, no along-track withholding, the straight-track constraint off. The options
+// while it recedes, no along-track withholding, the straight-track constraint off; and the rail
+// plane over consecutive frames, as before the rail-plane baseline revision. The options
 // tested in that context were measured and documented in it (benchmarks/RESULTS.md); with the
 // height and tilt withheld in every frame, for one, a frame's factors become one pose prior.
 OlisConfig earlierContext() {
@@ -126,6 +127,7 @@ OlisConfig earlierContext() {
   c.lidar.vertical_information_when = OlisLidarConfig::VerticalWhen::kReceding;
   c.lidar.along_track_corridor_ratio = 0.0;
   c.straight_track.enabled = false;
+  c.rail.plane_baseline_states = 1;
   return c;
 }
 
@@ -188,12 +190,12 @@ TEST_CASE("OLIS on a short simulated run tracks the ground truth and the ablatio
   // One state per 0.1 s frame after the 2 s initializer span (frames ending before it are skipped).
   CHECK(full.stats.states >= static_cast<std::size_t>((kDataS - 2.5) * 10));
   CHECK(path_m > 15.0);  // it moved (so that the bound below means something)
-  // Bound: 0.1 m over ~25 m (0.4 %). Measured 0.02-0.04 m; the lead's acceptance target is 0.1 %
+  // Bound: 0.1 m over ~25 m (0.4 %). Measured 0.012 m; the lead's acceptance target is 0.1 %
   // of distance on the long twins, where the start-up and the 4-DoF alignment weigh less.
   CHECK(full.ate.translation_m.rmse < 0.1);
   // The LiDAR does its part: most frames register to the local map (while standing at the
   // start the scan repeats the map and a share of the frames end without enough new
-  // correspondences: 51 of 80 measured).
+  // correspondences: 47 of 80 measured).
   CHECK(full.stats.registration_ok > full.stats.states / 2);
   CHECK(full.stats.rail_factors > full.stats.states / 2);
   // The odometer scale state is estimated (true c = 1.02 +- 0.005 in this rig, start at 1.0).
@@ -625,7 +627,7 @@ TEST_CASE("on a straight the cross-level factor makes the roll absolute: a turn-
   CHECK(on.stats.level_factors + 7 <= on.stats.heading_factors);
   CHECK(off.stats.level_factors == 0);
   // Off: the roll error is the bias over g, within 1 mrad (nothing else observes it; measured
-  // -4.77 against 4.59 mrad). On: within 1 mrad of the truth (measured 0.09 mrad). One factor's
+  // -4.81 against 4.59 mrad). On: within 1 mrad of the truth (measured 0.09 mrad). One factor's
   // sigma is ~5 mrad (twice the detection's); 72 of them average to 0.6 mrad, and the centred
   // LiDAR's plane has no measurable bias (sim-hq-short: -0.11 mrad mean over 2446 straight
   // frames; RESULTS).
@@ -644,7 +646,7 @@ TEST_CASE("a rail-plane baseline of 7 states sees the climb against the track th
   const Recording rec = record("sim-test-straight", 1e9);
   REQUIRE(rec.truth_v_w.size() == rec.truth.size());
   OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
-  REQUIRE(config.rail.plane_baseline_states == 1);  // shipped: consecutive frames, as the paper
+  REQUIRE(config.rail.plane_baseline_states == 7);  // shipped (the paper: 1, consecutive frames)
   config.odom_vertical_noise_density = 0.2;
   config.rail.plane_baseline_states = 7;
   const RunResult seven = run(config, rec);
@@ -712,7 +714,7 @@ TEST_CASE("in a tunnel the along-track withholding gives the window the LiDAR's 
   INFO("shipped ratio " << shipped << "; withheld " << on.stats.along_withheld_frames << " of " << on.stats.states
                         << " states; ATE " << on.ate.translation_m.rmse << " / " << off.ate.translation_m.rmse << " m");
   // Frames whose factors hold less than a tenth as much translation information along the track
-  // as across it: measured 14 of 280, 11 of them at the portal and in the tunnel (a tunnel frame
+  // as across it: measured 36 of 280, most of them at the portal and in the tunnel (a tunnel frame
   // ~0.01 / 0.7; open country's bed has both low; sim-test-straight's line 0.28 along:
   // test_features_sim.cc).
   CHECK(on.stats.along_withheld_frames > 5);
@@ -730,8 +732,8 @@ TEST_CASE("in a tunnel the along-track withholding gives the window the LiDAR's 
   CHECK(flagged_in_tunnel * 2 > flagged);
   CHECK(off.stats.along_withheld_frames == 0);
   // Both track the truth. The start at 100 km/h with the odometer scale state at its prior
-  // (the true scale 1.5 % below it) costs about 2.5 m along the track over the 830 m (measured
-  // 2.64 m off, 2.69 m on); 3.5 m leaves 1 m for the rest, a divergence would be tens of metres.
+  // (the true scale 1.5 % below it) costs metres along the track over the 830 m (measured 1.23 m
+  // off, 1.47 m on); 3.5 m leaves room for the rest, a divergence would be tens of metres.
   REQUIRE(on.ate.association.pairs.size() > 250);
   CHECK(on.ate.translation_m.rmse < 3.5);
   CHECK(off.ate.translation_m.rmse < 3.5);
@@ -751,6 +753,9 @@ TEST_CASE("outside corridors height and tilt follow the IMU and odometer; a corr
   REQUIRE(config.lidar.vertical_information_fraction == 0.0);
   config.lidar.along_track_corridor_ratio = 0.1;
   config.lidar.vertical_information_when = OlisLidarConfig::VerticalWhen::kOutsideCorridors;
+  // The rail plane over consecutive frames: over 7 (shipped) it holds part of the height too,
+  // and the comparison below is between the walls and the IMU/odometer.
+  config.rail.plane_baseline_states = 1;
   config.keyframes.min_translation_m = 2.0;  // every second frame at 1.11 m a frame...
   config.keyframes.dense_min_translation_m = 1.0;  // ...every frame in a corridor
   const RunResult on = run(config, rec);
