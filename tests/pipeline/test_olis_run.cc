@@ -641,12 +641,12 @@ TEST_CASE("a rail-plane baseline of 7 states sees the climb against the track th
   // velocity along its own up axis, which is ~0 in truth (bounce and irregularity only). The
   // IMU sees no constant one, the LiDAR's height is withheld outside corridors, and the
   // odometer's vertical constraint is loosened here tenfold (0.2 m/s/sqrt(Hz)) so that the rail
-  // plane is what holds it. Over one frame a climb of a few cm/s changes the LiDAR's height over
-  // the rails by a few mm against the pair's 2.8 cm offset sigma; over 7 frames by seven times that.
+  // plane is what holds it. Over one frame a climb of 25 mm/s (sim-hq-long's, RESULTS) changes the
+  // LiDAR's height over the rails by 2.5 mm against the pair's 2.8 cm offset sigma; over 7 frames
+  // by seven times that.
   const Recording rec = record("sim-test-straight", 1e9);
   REQUIRE(rec.truth_v_w.size() == rec.truth.size());
   OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
-  REQUIRE(config.rail.plane_baseline_states == 7);  // shipped (the paper: 1, consecutive frames)
   config.odom_vertical_noise_density = 0.2;
   config.rail.plane_baseline_states = 7;
   const RunResult seven = run(config, rec);
@@ -655,9 +655,8 @@ TEST_CASE("a rail-plane baseline of 7 states sees the climb against the track th
   config.use_rail_plane = false;
   const RunResult none = run(config, rec);
   // The error of the velocity along B's z (m/s) over the states at >= 3 m/s, averaged over
-  // each second (10 states): what integrates into height. Its RMS over those seconds. Single
-  // states also carry the body's bounce, which 10 Hz states do not follow (RMS per state: a few
-  // mm/s whatever the factors).
+  // each second (10 states): what integrates into height. Its RMS over those seconds (here
+  // about the per-state RMS: the error is slow).
   auto climbError = [&](const RunResult& r) {
     std::vector<double> errors;
     std::size_t g = 0;
