@@ -213,12 +213,13 @@ struct Olis::Impl {
   Eigen::Isometry3d last_keyframe_pose = Eigen::Isometry3d::Identity();
   double last_keyframe_t = 0.0;
   bool stood_since_keyframe = false;  // every frame since the last keyframe (and it) was standing
-  // The last rail.plane_baseline_states states' detections (has_rail false: none found), oldest
-  // first: the rail-plane factor's partners.
+  // The last rail.plane_baseline_states states' rail planes (has_rail false: none found), oldest
+  // first: the rail-plane factor's partners. Only what the factor takes, not the rails' points.
   struct RecentRail {
     std::uint64_t id;
     bool has_rail;
-    rail::RailDetection rail;
+    Eigen::Vector3d n_l;
+    double d_l, sigma_angle_rad, sigma_offset_m;
   };
   std::deque<RecentRail> recent_rails;
   void rememberRail(std::uint64_t id, const LidarResult& lr);
@@ -1023,7 +1024,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
     const auto partner = std::find_if(recent_rails.begin(), recent_rails.end(),
                                       [](const RecentRail& r) { return r.has_rail; });
     if (partner != recent_rails.end()) {
-      const rail::RailDetection& pr = partner->rail;
+      const RecentRail& pr = *partner;
       const double sa = config.rail.sigma_scale * std::sqrt(pr.sigma_angle_rad * pr.sigma_angle_rad +
                                                             lr.rail.sigma_angle_rad * lr.rail.sigma_angle_rad);
       const double so = config.rail.sigma_scale * std::sqrt(pr.sigma_offset_m * pr.sigma_offset_m +
@@ -1133,7 +1134,7 @@ void Olis::Impl::marginalizeIfFull(OlisFrameTiming* timing) {
 }
 
 void Olis::Impl::rememberRail(std::uint64_t id, const LidarResult& lr) {
-  recent_rails.push_back({id, lr.has_rail, lr.rail});
+  recent_rails.push_back({id, lr.has_rail, lr.rail.n_l, lr.rail.d_l, lr.rail.sigma_angle_rad, lr.rail.sigma_offset_m});
   while (recent_rails.size() > static_cast<size_t>(config.rail.plane_baseline_states)) recent_rails.pop_front();
 }
 

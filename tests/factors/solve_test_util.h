@@ -3,15 +3,20 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <ceres/cost_function.h>
 
+#include "raillomer/factors/between_pose.h"
+#include "raillomer/factors/gnss_position.h"
 #include "raillomer/graph/factor.h"
+#include "raillomer/graph/factor_graph.h"
 #include "raillomer/graph/jacobian_checker.h"
 #include "raillomer/graph/key.h"
+#include "raillomer/graph/noise_model.h"
 #include "raillomer/graph/so3.h"
 #include "raillomer/graph/solver_options.h"
 #include "raillomer/graph/values.h"
@@ -54,13 +59,30 @@ inline double scalarResidualAt(const Factor& f, const Eigen::Isometry3d& T) {
 }
 
 // A small solve of exact measurements in which the factor under test fixes a direction that the
-// others leave free. solve(with, values) builds the graph over the poses X(0..n-1), with or
-// without the factor, from a perturbed start, and solves it. With the factor the optimum is the
-// truth, reached to ~1e-9 (checked to 1e-6 m and rad); without it the free direction keeps the
-// start's error (> 1e-3 rad on some pose; the LM damping keeps the step finite, so the solve
-// still ends).
-inline void requireFactorFixesTheFreeDirection(const std::function<SolveSummary(bool, Values*)>& solve,
-                                               const std::vector<Eigen::Isometry3d>& truth) {
+// others leave free. The graph over the poses X(0..n-1) of `truth`: exact BetweenPoseFactors along
+// the chain (sigma 0.05), exact GNSS positions (sigma 0.02 m) of the states where gnss_at(i), and,
+// in the first solve only, factor(i) on every state; each solve starts from start(i). With the
+// factor the optimum is the truth, reached to ~1e-9 (checked to 1e-6 m and rad); without it the
+// free direction keeps the start's error (> 1e-3 rad on some pose; the LM damping keeps the step
+// finite, so the solve still ends).
+inline void requireFactorFixesTheFreeDirection(const std::vector<Eigen::Isometry3d>& truth,
+                                               const std::function<bool(int)>& gnss_at,
+                                               const std::function<FactorPtr(int)>& factor,
+                                               const std::function<Eigen::Isometry3d(int)>& start) {
+  auto solve = [&](bool with_factor, Values* v) {
+    FactorGraph g;
+    for (int i = 0; i < static_cast<int>(truth.size()); ++i) {
+      if (gnss_at(i))
+        g.add(std::make_shared<factors::GnssPositionFactor>(X(i), truth[i].translation(), Eigen::Vector3d::Zero(),
+                                                            NoiseModel::isotropic(3, 0.02)));
+      if (with_factor) g.add(factor(i));
+      if (i > 0)
+        g.add(std::make_shared<factors::BetweenPoseFactor>(X(i - 1), X(i), truth[i - 1].inverse() * truth[i],
+                                                           NoiseModel::isotropic(6, 0.05)));
+      v->insertPose(X(i), start(i));
+    }
+    return g.solve(*v, exactSolveOptions());
+  };
   auto rotationError = [](const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
     return so3::log<double>(Eigen::Matrix3d(a.linear().transpose() * b.linear())).norm();
   };

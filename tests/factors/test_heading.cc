@@ -12,14 +12,10 @@
 #include <ceres/autodiff_cost_function.h>
 
 #include "autodiff_references.h"
-#include "raillomer/factors/between_pose.h"
-#include "raillomer/factors/gnss_position.h"
 #include "raillomer/factors/heading.h"
 #include "raillomer/graph/ceres_adapter.h"
-#include "raillomer/graph/factor_graph.h"
 #include "raillomer/graph/jacobian_checker.h"
 #include "raillomer/graph/so3.h"
-#include "raillomer/graph/values.h"
 #include "lidar_test_util.h"
 #include "solve_test_util.h"
 #include "raillomer_catch.h"  // last: see tests/support/raillomer_catch.h
@@ -144,24 +140,14 @@ TEST_CASE("heading factors fix the rotation that two position fixes leave free: 
     step.linear() = so3::exp<double>(Eigen::Vector3d(0.0, 0.0, 0.2));
     cur = cur * step;
   }
-  auto solve = [&](bool with_heading, Values* v) {
-    FactorGraph g;
-    for (int i = 0; i < 5; ++i) {
-      if (i == 0 || i == 4)
-        g.add(std::make_shared<factors::GnssPositionFactor>(X(i), truth[i].translation(), Eigen::Vector3d::Zero(),
-                                                            NoiseModel::isotropic(3, 0.02)));
-      if (with_heading)
-        g.add(std::make_shared<factors::HeadingFactor>(X(i), axis, factors::headingOf(truth[i].linear(), axis),
-                                                       NoiseModel::isotropic(1, kSigma)));
-      if (i > 0)
-        g.add(std::make_shared<factors::BetweenPoseFactor>(X(i - 1), X(i), truth[i - 1].inverse() * truth[i],
-                                                           NoiseModel::isotropic(6, 0.05)));
-      // Start ~0.2 m and ~0.1 rad (6 deg) off.
-      v->insertPose(X(i), truth[i] * randomPose(rng, 0.1, 0.05));
-    }
-    return g.solve(*v, test::exactSolveOptions());
-  };
-  test::requireFactorFixesTheFreeDirection(solve, truth);
+  test::requireFactorFixesTheFreeDirection(
+      truth, [](int i) { return i == 0 || i == 4; },
+      [&](int i) -> FactorPtr {
+        return std::make_shared<factors::HeadingFactor>(X(i), axis, factors::headingOf(truth[i].linear(), axis),
+                                                        NoiseModel::isotropic(1, kSigma));
+      },
+      // Start ~0.1 m and ~0.05 rad per axis off.
+      [&](int i) { return truth[i] * randomPose(rng, 0.1, 0.05); });
 }
 
 TEST_CASE("heading analytic and AutoDiff reference agree on residual and ambient Jacobian", "[factors][heading]") {
