@@ -160,6 +160,9 @@ lidar:
                                  # registration is not a corridor's (along_track_corridor_ratio): with the thin
                                  # edges open country climbs, the tunnels' walls hold the height (olis_config.h)
   receding_min_speed_mps: 0.2    # receding: faster than this along -x of L (1.0 left the start's slow frames to the LiDAR)
+  tunnel:                        # outside_tunnels (pipeline/tunnel_detector.h): a corridor frame is a tunnel's when
+    window_m: 200                # corridor frames cover >= half of the last 200 m: a stretch shorter than 100 m
+    min_corridor_fraction: 0.5   # never is (platforms: <= 78 m), a tunnel is in after ~110 m (100 m: RESULTS)
   grazing_fallback_incidence_deg: 4  # a failed registration is tried once more with planes down to 4 deg (0 = off):
                                  # open country's ground 13-26 m ahead (RESULTS: sim-hq-long 0.326 -> 0.191 %)
   along_track_corridor_ratio: 0.1  # 0 = off; r > 0: a frame whose LiDAR factors hold less than r times as much

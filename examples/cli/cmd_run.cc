@@ -85,7 +85,7 @@ void writeScansCsv(const std::string& path, const std::vector<raillomer::pipelin
   std::ofstream out(path);
   if (!out) throw raillomer::io::DataError(path, 0, "cannot create the file");
   out << "#timestamp [ns],registration,edge_features,plane_features,matched_edges,matched_planes,"
-         "planes_too_far,planes_grazing,correction_m,correction_deg,correction_x_b,correction_y_b,correction_z_b,sigma_x_b,sigma_y_b,sigma_z_b,nu_1,nu_2,nu_3,nu_4,nu_5,nu_6,degenerate_directions,rail_found,weight_x_b,weight_y_b,weight_z_b,matched_rails,grazing_fallback,on_straight,along_withheld,corridor,vertical_withheld\n";
+         "planes_too_far,planes_grazing,correction_m,correction_deg,correction_x_b,correction_y_b,correction_z_b,sigma_x_b,sigma_y_b,sigma_z_b,nu_1,nu_2,nu_3,nu_4,nu_5,nu_6,degenerate_directions,rail_found,weight_x_b,weight_y_b,weight_z_b,matched_rails,grazing_fallback,on_straight,along_withheld,corridor,vertical_withheld,tunnel\n";
   for (const auto& r : scans) {
     out << std::llround(r.t * 1e9) << ',' << raillomer::pipeline::registrationName(r.registration) << ','
         << r.edge_features << ',' << r.plane_features << ',' << r.matched_edges << ',' << r.matched_planes << ','
@@ -97,7 +97,8 @@ void writeScansCsv(const std::string& path, const std::vector<raillomer::pipelin
     out << ',' << r.degenerate_directions << ',' << (r.rail_found ? 1 : 0);
     for (int i = 0; i < 3; ++i) out << ',' << raillomer::io::formatDouble(r.lidar_weight_b(i));
     out << ',' << r.matched_rail_points << ',' << (r.grazing_fallback ? 1 : 0) << ',' << (r.on_straight ? 1 : 0) << ',' << (r.along_withheld ? 1 : 0)
-        << ',' << (r.corridor ? 1 : 0) << ',' << (r.vertical_withheld ? 1 : 0) << '\n';
+        << ',' << (r.corridor ? 1 : 0) << ',' << (r.vertical_withheld ? 1 : 0) << ','
+        << (r.tunnel ? 1 : 0) << '\n';
   }
   if (!out) throw raillomer::io::DataError(path, 0, "write failed");
 }
@@ -311,9 +312,9 @@ int runRun(int argc, char** argv) {
                   st.plane_features / n, st.lidar_factors / n);
     summary << buf;
     std::snprintf(buf, sizeof buf,
-                  "  registration ok %zu (%zu by a widened gate), failed %zu, rejected by the gate %zu, retried at the grazing fallback %zu, vertical from the IMU/odometer %zu, along-track from the IMU/odometer %zu, corridor frames %zu; degenerate frames %zu; rail plane found %zu/%zu (%.1f %%), "
+                  "  registration ok %zu (%zu by a widened gate), failed %zu, rejected by the gate %zu, retried at the grazing fallback %zu, vertical from the IMU/odometer %zu, along-track from the IMU/odometer %zu, corridor frames %zu (in tunnels %zu); degenerate frames %zu; rail plane found %zu/%zu (%.1f %%), "
                   "rail factors %zu, rail-head points (%s) /frame %.1f (%.1f factors); failed solves %zu; wheel slip %zu episodes, %zu frames\n",
-                  st.registration_ok, st.registration_reacquired, st.registration_failed, st.registration_rejected, st.registration_grazing_fallback, st.vertical_withheld_frames, st.along_withheld_frames, st.corridor_frames, st.degenerate_frames, st.rail_found, st.states,
+                  st.registration_ok, st.registration_reacquired, st.registration_failed, st.registration_rejected, st.registration_grazing_fallback, st.vertical_withheld_frames, st.along_withheld_frames, st.corridor_frames, st.tunnel_frames, st.degenerate_frames, st.rail_found, st.states,
                   100.0 * st.rail_found / n, st.rail_factors, raillomer::pipeline::OlisRailConfig::railPointsName(config.rail.rail_points), st.rail_edge_points / n, st.rail_edge_factors / n,
                   st.failed_solves, st.slip_episodes, st.slip_frames);
     summary << buf;

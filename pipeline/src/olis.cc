@@ -192,6 +192,7 @@ struct Olis::Impl {
   factors::ImuOdomParams params_slip;  // params with the forward speed all but dropped
   std::optional<WheelSlipDetector> slip_detector;
   std::optional<StraightTrackDetector> straight_detector;
+  std::optional<TunnelDetector> tunnel_detector;  // lidar.vertical_information_when: outside_tunnels
   Eigen::Vector3d forward_b = Eigen::Vector3d::UnitX();  // the track's forward axis in B: R_b_o e_x
   lidar::FeatureWorkspace feature_workspace;  // scratch of extractFeatures, reused every frame
   ThreadPool pool;                            // lidar.threads: the front end's passes and the rail job
@@ -287,6 +288,8 @@ Olis::Impl::Impl(const OlisConfig& c, const OlisRig& r)
   if (odo && c.wheel_slip.enabled) slip_detector.emplace(c.wheel_slip);
   forward_b = cal.T_b_o.rotation() * Eigen::Vector3d::UnitX();
   if (c.straight_track.enabled) straight_detector.emplace(c.straight_track);
+  if (c.lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kOutsideTunnels)
+    tunnel_detector.emplace(c.lidar.tunnel);
 
   SlidingWindowOptions wopts;
   wopts.max_keyframes = c.window_states;
@@ -789,6 +792,10 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
   bool vertical_withheld = config.lidar.verticalFractionApplies(
       (T_pred.rotation() * T_b_l.rotation()).transpose() * v_pred);
   double vert_g = vertical_withheld ? config.lidar.vertical_information_fraction : 1.0;
+  // The tunnel detector sees every frame: the predicted travel over it, and whether an accepted
+  // registration found a corridor (below; a frame without one is no corridor).
+  const double frame_ds = (T_pred.translation() - ei.T_w_b.translation()).norm();
+  bool tunnel_updated = false;
   std::vector<FactorPtr> lidar_factors;
   OlisScanReport scan;
   scan.t = t1;
@@ -853,9 +860,17 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
       info[k].corridor = corridor;
       scan.corridor = corridor;
       if (corridor) ++stats.corridor_frames;
-      if (vertical_withheld &&
-          config.lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kOutsideCorridors && corridor) {
-        // lidar.vertical_information_when outside_corridors: walls and roof keep their height and tilt.
+      bool keep_vertical =
+          config.lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kOutsideCorridors && corridor;
+      if (tunnel_detector) {
+        keep_vertical = tunnel_detector->update(frame_ds, corridor);
+        tunnel_updated = true;
+        scan.tunnel = keep_vertical;
+        if (keep_vertical) ++stats.tunnel_frames;
+      }
+      if (vertical_withheld && keep_vertical) {
+        // lidar.vertical_information_when outside_corridors / outside_tunnels: walls and roof keep
+        // their height and tilt.
         vertical_withheld = false;
         vert_g = 1.0;
       }
@@ -1010,6 +1025,7 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
   } else {
     ++stats.registration_failed;
   }
+  if (tunnel_detector && !tunnel_updated) tunnel_detector->update(frame_ds, false);
   scan.lidar_weight_b = lidar_weight_b;
   timing.matching_ms += msSince(t0);
 

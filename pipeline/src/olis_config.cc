@@ -289,10 +289,19 @@ OlisConfig loadOlisConfig(const std::string& path) {
                         "lidar.vertical_information_fraction",
                         "1 (off) while lidar.tilt_information_fraction is below 1 (one of the two at a time)",
                         std::to_string(c.lidar.vertical_information_fraction));
-    const std::string vw = s.string("vertical_information_when", {"always", "receding", "outside_corridors"});
-    c.lidar.vertical_information_when = vw == "always"    ? OlisLidarConfig::VerticalWhen::kAlways
-                                        : vw == "receding" ? OlisLidarConfig::VerticalWhen::kReceding
-                                                           : OlisLidarConfig::VerticalWhen::kOutsideCorridors;
+    const std::string vw =
+        s.string("vertical_information_when", {"always", "receding", "outside_corridors", "outside_tunnels"});
+    c.lidar.vertical_information_when = vw == "always"              ? OlisLidarConfig::VerticalWhen::kAlways
+                                        : vw == "receding"          ? OlisLidarConfig::VerticalWhen::kReceding
+                                        : vw == "outside_corridors" ? OlisLidarConfig::VerticalWhen::kOutsideCorridors
+                                                                    : OlisLidarConfig::VerticalWhen::kOutsideTunnels;
+    {
+      YamlSection t = s.section("tunnel");
+      c.lidar.tunnel.window_m = t.positive("window_m", "m");
+      c.lidar.tunnel.min_corridor_fraction =
+          t.number("min_corridor_fraction", "a fraction in (0, 1]", 0.0, true, 1.0);
+      t.finish();
+    }
     c.lidar.receding_min_speed_mps = s.positive("receding_min_speed_mps", "m/s");
     c.lidar.grazing_fallback_incidence_deg = s.number(
         "grazing_fallback_incidence_deg", "an angle in [0, 90) deg (0 = off)", 0.0, false, 90.0);
@@ -310,12 +319,13 @@ OlisConfig loadOlisConfig(const std::string& path) {
       throw ConfigError(path, yaml::lineOf(s.child("along_track_corridor_ratio")),
                         "lidar.along_track_corridor_ratio", "a ratio in [0, 1) (0 = off)",
                         std::to_string(c.lidar.along_track_corridor_ratio));
-    if (c.lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kOutsideCorridors &&
+    if ((c.lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kOutsideCorridors ||
+         c.lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kOutsideTunnels) &&
         c.lidar.along_track_corridor_ratio <= 0.0)
       throw ConfigError(path, yaml::lineOf(s.child("vertical_information_when")), "lidar.vertical_information_when",
-                        "always or receding while lidar.along_track_corridor_ratio is 0 (outside_corridors "
-                        "judges a corridor by that ratio)",
-                        "outside_corridors");
+                        "always or receding while lidar.along_track_corridor_ratio is 0 (" + vw +
+                            " judges a corridor by that ratio)",
+                        vw);
     c.lidar.max_edge_factors = s.integer("max_edge_factors", "an integer >= 0", 0);
     c.lidar.max_plane_factors = s.integer("max_plane_factors", "an integer >= 0", 0);
     {

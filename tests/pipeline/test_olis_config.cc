@@ -206,6 +206,17 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
     CHECK(oc.line() == lineOf(no_ratio, "  vertical_information_when: outside_corridors"));
     CHECK(oc.found() == "outside_corridors");
   }
+  SECTION("tunnel settings: missing, a window of 0, a fraction of 0 or above 1") {
+    const std::string text = replaced(base, "    min_corridor_fraction: 0.5 ", "    min_corridor_fractoin: 0.5 ");
+    const ConfigError unknown = loadError(writeTemp("olis_tunnel_unknown", text));
+    CHECK(unknown.key() == "lidar.tunnel.min_corridor_fraction");  // the missing key is reported first
+    errorOfEdit(base, "    window_m: 200 ", "    window_m: 0 ", "olis_tunnel_window", "lidar.tunnel.window_m");
+    errorOfEdit(base, "    min_corridor_fraction: 0.5 ", "    min_corridor_fraction: 0 ", "olis_tunnel_fraction_zero",
+                "lidar.tunnel.min_corridor_fraction");
+    const ConfigError e = errorOfEdit(base, "    min_corridor_fraction: 0.5 ", "    min_corridor_fraction: 1.2 ",
+                                      "olis_tunnel_fraction_big", "lidar.tunnel.min_corridor_fraction");
+    CHECK(e.found() == "'1.2'");
+  }
   SECTION("straight-track settings: missing, out of range, a short window longer than the window") {
     const std::string text = replaced(base, "  max_short_change_rad: 0.0015\n", "");
     const ConfigError missing = loadError(writeTemp("olis_straight_missing", text));
@@ -229,6 +240,10 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
     CHECK(l.verticalFractionApplies(Eigen::Vector3d(-5.0, 0.0, 0.0)));
     // Outside corridors: in every frame until the registration finds a corridor (pipeline/olis.cc).
     l.vertical_information_when = OlisLidarConfig::VerticalWhen::kOutsideCorridors;
+    CHECK(l.verticalFractionApplies(Eigen::Vector3d(5.0, 0.0, 0.0)));
+    CHECK(l.verticalFractionApplies(Eigen::Vector3d(-5.0, 0.0, 0.0)));
+    // Outside tunnels likewise (pipeline/olis.cc takes it back in a tunnel's corridor frames).
+    l.vertical_information_when = OlisLidarConfig::VerticalWhen::kOutsideTunnels;
     CHECK(l.verticalFractionApplies(Eigen::Vector3d(5.0, 0.0, 0.0)));
     CHECK(l.verticalFractionApplies(Eigen::Vector3d(-5.0, 0.0, 0.0)));
     l.vertical_information_fraction = 1.0;

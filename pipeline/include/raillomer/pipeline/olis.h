@@ -133,6 +133,9 @@ struct OlisScanReport {
   // is 0): with vertical_information_when outside_corridors the frame keeps the LiDAR's height
   // and tilt, and keyframes.dense_min_translation_m spaces its keyframes.
   bool corridor = false;
+  // A corridor frame inside a tunnel (pipeline/tunnel_detector.h), judged only with
+  // vertical_information_when outside_tunnels: the frame keeps the LiDAR's height and tilt.
+  bool tunnel = false;
   // The window took this frame's height and tilt from the IMU and odometer
   // (lidar.vertical_information_fraction and _when).
   bool vertical_withheld = false;
@@ -171,6 +174,7 @@ struct OlisStats {
   // (lidar.along_track_corridor_ratio).
   std::size_t along_withheld_frames = 0;
   std::size_t corridor_frames = 0;  // accepted registrations found a corridor (OlisScanReport::corridor)
+  std::size_t tunnel_frames = 0;    // ... inside a tunnel (OlisScanReport::tunnel; outside_tunnels only)
   std::size_t degenerate_frames = 0;   // frames with at least one degenerate direction
   std::size_t rail_found = 0, rail_factors = 0;
   std::size_t rail_edge_points = 0;    // rail-head points kept for matching (rail.rail_points)

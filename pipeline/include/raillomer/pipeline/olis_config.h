@@ -22,6 +22,7 @@
 #include "raillomer/lidar/preprocess.h"
 #include "raillomer/lidar/registration.h"
 #include "raillomer/pipeline/straight_track.h"
+#include "raillomer/pipeline/tunnel_detector.h"
 #include "raillomer/pipeline/wheel_slip.h"
 #include "raillomer/rail/rail_extractor.h"
 
@@ -197,10 +198,19 @@ struct OlisLidarConfig {
   // directions), and only with the odometer (use_odometer: without it nothing else holds the
   // position along the track, so the ablation olis_no_odom keeps the LiDAR's). Not in the paper.
   double along_track_corridor_ratio = 0.0;
-  // kOutsideCorridors: verticalFractionApplies says yes, and OLIS takes it back after the
-  // registration when that finds a corridor.
-  enum class VerticalWhen { kAlways, kReceding, kOutsideCorridors };
+  // outside_tunnels: as outside_corridors, but a corridor frame keeps its height and tilt only
+  // inside a tunnel: when corridor frames cover at least tunnel.min_corridor_fraction of the last
+  // tunnel.window_m metres (pipeline/tunnel_detector.h). Why: the corridor frames of platforms,
+  // cuttings and noise walls come a few seconds at a time, and there the LiDAR's height and tilt
+  // come from one wall and the ground at grazing angles. On sim-hq-long the 37 of them at the
+  // start's platform pitched the estimate by 0.05 deg for the rest of the run (the accelerometer
+  // bias took up the pitch, a pair no track-relative measurement separates): vertical RMSE 6.1 m
+  // outside corridors, 0.8 m outside tunnels (RESULTS, "The LiDAR's height and tilt in tunnels only").
+  // kOutsideCorridors and kOutsideTunnels: verticalFractionApplies says yes, and OLIS takes it back
+  // after the registration when that finds a corridor (a tunnel).
+  enum class VerticalWhen { kAlways, kReceding, kOutsideCorridors, kOutsideTunnels };
   VerticalWhen vertical_information_when = VerticalWhen::kAlways;
+  TunnelConfig tunnel;  // for outside_tunnels (lidar.tunnel)
   double receding_min_speed_mps = 1.0;
   // Whether the fraction applies to a frame whose LiDAR moves at v_l (m/s, in L) along its axes.
   bool verticalFractionApplies(const Eigen::Vector3d& v_l) const {
