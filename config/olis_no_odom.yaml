@@ -24,7 +24,8 @@ imu_odometer:
   imu_noise_scale: 2.0           # x calibration densities: vibration of the car body on jointed rail
   odom_speed_noise_scale: 2.0    # x calibration (sigma / sqrt(rate)): quantization, wheel vibration
   odom_lateral_noise_density_mps_rthz: 0.02   # non-holonomic slack: sway of the body on its springs
-  odom_vertical_noise_density_mps_rthz: 0.02  # bounce (4 mm at ~1-2 Hz: ~0.03 m/s peak)
+  odom_vertical_noise_density_mps_rthz: 0.0063  # bounce: ~2 mm RMS of vertical travel per 0.1 s frame (4 mm at
+                                 # 18 m, 21 m/s) = 2 mm / sqrt(0.1 s); 0.02 let the climb follow the LiDAR (RESULTS)
   odom_scale_random_walk_floor_rts: 1.0e-4    # scale c drift when the calibration states none
   nonholonomic_at_track_origin: true  # no-side-slip constraints at the car body's reference point
                                  # between the bogies (origin of the track frame), not at the axle:
@@ -156,9 +157,10 @@ lidar:
   vertical_information_fraction: 0  # 1 = off; g < 1: the frame's LiDAR factors keep g of their height and tilt
                                  # information (0: none, no factors), a pose prior gives the rest back along x, y
                                  # and yaw, and the state starts at the predicted height and tilt (olis_config.h)
-  vertical_information_when: outside_corridors  # always | receding | outside_corridors: in every frame whose
-                                 # registration is not a corridor's (along_track_corridor_ratio): with the thin
-                                 # edges open country climbs, the tunnels' walls hold the height (olis_config.h)
+  vertical_information_when: outside_tunnels  # always | receding | outside_corridors | outside_tunnels: in every
+                                 # frame but a tunnel's corridor frames (along_track_corridor_ratio, lidar.tunnel):
+                                 # with the thin edges open country climbs, the tunnels' walls hold the height, and
+                                 # a platform's few corridor frames pitched sim-hq-long for good (olis_config.h)
   receding_min_speed_mps: 0.2    # receding: faster than this along -x of L (1.0 left the start's slow frames to the LiDAR)
   tunnel:                        # outside_tunnels (pipeline/tunnel_detector.h): a corridor frame is a tunnel's when
     window_m: 200                # corridor frames cover >= half of the last 200 m: a stretch shorter than 100 m

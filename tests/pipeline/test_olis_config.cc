@@ -94,9 +94,11 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
     CHECK(c->lidar.rotationGateDeg(1000) == 0.5);
     CHECK(c->lidar.tilt_information_fraction == 1.0);
     CHECK(c->lidar.vertical_information_fraction == 0.0);
-    // Outside corridors: in every frame until its registration finds a corridor (pipeline/olis.cc),
-    // judged by the along-track ratio.
-    CHECK(c->lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kOutsideCorridors);
+    // Outside tunnels: in every frame until its registration finds a corridor (pipeline/olis.cc),
+    // judged by the along-track ratio, that is a tunnel's (pipeline/tunnel_detector.h).
+    CHECK(c->lidar.vertical_information_when == OlisLidarConfig::VerticalWhen::kOutsideTunnels);
+    CHECK(c->lidar.tunnel.window_m == 200.0);
+    CHECK(c->lidar.tunnel.min_corridor_fraction == 0.5);
     CHECK(c->lidar.receding_min_speed_mps == 0.2);
     CHECK(c->lidar.verticalFractionApplies(Eigen::Vector3d(-0.3, 0.1, 0.0)));
     CHECK(c->lidar.verticalFractionApplies(Eigen::Vector3d(20.0, 0.0, 0.0)));
@@ -195,15 +197,21 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
                     "  vertical_information_fraction: 0.5 ", "olis_vertical_and_tilt",
                     "lidar.vertical_information_fraction");
     CHECK(e.found() == "0.500000");
-    errorOfEdit(base, "  vertical_information_when: outside_corridors ", "  vertical_information_when: sometimes ",
+    errorOfEdit(base, "  vertical_information_when: outside_tunnels ", "  vertical_information_when: sometimes ",
                 "olis_vertical_when", "lidar.vertical_information_when");
     errorOfEdit(base, "  receding_min_speed_mps: 0.2 ", "  receding_min_speed_mps: 0 ", "olis_receding_speed",
                 "lidar.receding_min_speed_mps");
-    // outside_corridors judges a corridor by lidar.along_track_corridor_ratio: refused while it is 0.
+    // outside_corridors and outside_tunnels judge a corridor by lidar.along_track_corridor_ratio:
+    // refused while it is 0.
     const std::string no_ratio = replaced(base, "  along_track_corridor_ratio: 0.1 ", "  along_track_corridor_ratio: 0 ");
-    const ConfigError oc = loadError(writeTemp("olis_vertical_corridors", no_ratio));
+    const ConfigError ot = loadError(writeTemp("olis_vertical_tunnels", no_ratio));
+    CHECK(ot.key() == "lidar.vertical_information_when");
+    CHECK(ot.line() == lineOf(no_ratio, "  vertical_information_when: outside_tunnels"));
+    CHECK(ot.found() == "outside_tunnels");
+    const std::string corridors_no_ratio =
+        replaced(no_ratio, "  vertical_information_when: outside_tunnels ", "  vertical_information_when: outside_corridors ");
+    const ConfigError oc = loadError(writeTemp("olis_vertical_corridors", corridors_no_ratio));
     CHECK(oc.key() == "lidar.vertical_information_when");
-    CHECK(oc.line() == lineOf(no_ratio, "  vertical_information_when: outside_corridors"));
     CHECK(oc.found() == "outside_corridors");
   }
   SECTION("tunnel settings: missing, a window of 0, a fraction of 0 or above 1") {

@@ -115,8 +115,9 @@ RunResult run(const OlisConfig& config, const Recording& rec = recording()) {
 
 // config/olis.yaml with the settings that the corridor revision changed back at their earlier
 // values: thin edges off, keyframes 1 m apart everywhere, the LiDAR's height and tilt withheld only
-// while it recedes, no along-track withholding, the straight-track constraint off; and the rail
-// plane over consecutive frames, as before the rail-plane baseline revision. The options
+// while it recedes, no along-track withholding, the straight-track constraint off; the rail
+// plane over consecutive frames, as before the rail-plane baseline revision; and the odometer's
+// vertical constraint at 0.02 m/s/sqrt(Hz), as before the tunnel revision. The options
 // tested in that context were measured and documented in it (benchmarks/RESULTS.md); with the
 // height and tilt withheld in every frame, for one, a frame's factors become one pose prior.
 OlisConfig earlierContext() {
@@ -128,6 +129,7 @@ OlisConfig earlierContext() {
   c.lidar.along_track_corridor_ratio = 0.0;
   c.straight_track.enabled = false;
   c.rail.plane_baseline_states = 1;
+  c.odom_vertical_noise_density = 0.02;
   return c;
 }
 
@@ -640,8 +642,8 @@ TEST_CASE("a rail-plane baseline of 7 states sees the climb against the track th
   // sim-test-straight, the whole 30 s. What the estimate climbs against the track is the body's
   // velocity along its own up axis, which is ~0 in truth (bounce and irregularity only). The
   // IMU sees no constant one, the LiDAR's height is withheld outside corridors, and the
-  // odometer's vertical constraint is loosened here tenfold (0.2 m/s/sqrt(Hz)) so that the rail
-  // plane is what holds it. Over one frame a climb of 25 mm/s (sim-hq-long's, RESULTS) changes the
+  // odometer's vertical constraint is loosened here (0.2 m/s/sqrt(Hz), 30 times the shipped) so
+  // that the rail plane is what holds it. Over one frame a climb of 25 mm/s (sim-hq-long's, RESULTS) changes the
   // LiDAR's height over the rails by 2.5 mm against the pair's 2.8 cm offset sigma; over 7 frames
   // by seven times that.
   const Recording rec = record("sim-test-straight", 1e9);
@@ -738,7 +740,7 @@ TEST_CASE("in a tunnel the along-track withholding gives the window the LiDAR's 
   CHECK(off.ate.translation_m.rmse < 3.5);
 }
 
-TEST_CASE("outside corridors height and tilt follow the IMU and odometer; a corridor keeps the LiDAR's, and its "
+TEST_CASE("outside corridors height and tilt follow the IMU and odometer; a corridor (outside tunnels: a tunnel's) keeps the LiDAR's, and its "
           "keyframes closer together",
           "[pipeline][olis]") {
   // sim-test-tunnel at 40 km/h (1.11 m a frame) from chainage 180 m: 10.8 s of open line, then
@@ -762,6 +764,9 @@ TEST_CASE("outside corridors height and tilt follow the IMU and odometer; a corr
   const RunResult spaced = run(config, rec);
   config.lidar.vertical_information_when = OlisLidarConfig::VerticalWhen::kAlways;
   const RunResult always = run(config, rec);
+  config.keyframes.dense_min_translation_m = 1.0;
+  config.lidar.vertical_information_when = OlisLidarConfig::VerticalWhen::kOutsideTunnels;
+  const RunResult tunnels = run(config, rec);
 
   // Keyframe shares of the accepted frames, corridor or not, by the state at the frame's end.
   struct Shares {
@@ -822,15 +827,42 @@ TEST_CASE("outside corridors height and tilt follow the IMU and odometer; a corr
   CHECK(std::abs(static_cast<double>(b.corridor_kf) / b.corridor - 0.5) < 0.1);
   CHECK(std::abs(static_cast<double>(b.open_kf) / b.open - 0.5) < 0.1);
   // What the mode is for: the walls and roof hold the height that the IMU and odometer alone
-  // let drift. Measured vertical RMSE 0.016 / 0.040 m against 0.088 m with the fraction applied
+  // let drift. Measured vertical RMSE 0.012 / 0.014 m against 0.061 m with the fraction applied
   // in every frame; half of it is a margin that a change of a few per cent elsewhere keeps.
   REQUIRE(on.ate.association.pairs.size() > 250);
   CHECK(on.ate.vertical_m.rmse < 0.5 * always.ate.vertical_m.rmse);
   CHECK(spaced.ate.vertical_m.rmse < 0.5 * always.ate.vertical_m.rmse);
-  // All three track the truth: measured 0.24 / 0.18 / 0.31 m over the 333 m; 1 m (0.3 %) leaves
+  // All three track the truth: measured 0.23 / 0.30 / 0.35 m over the 333 m; 1 m (0.3 %) leaves
   // room for rounding-level changes, a divergence would be tens of metres.
   CHECK(on.ate.translation_m.rmse < 1.0);
   CHECK(spaced.ate.translation_m.rmse < 1.0);
   CHECK(always.ate.translation_m.rmse < 1.0);
+
+  // Outside tunnels: a corridor frame keeps the LiDAR's height and tilt only once corridor frames
+  // cover half of the last 200 m (pipeline/tunnel_detector.h), inside the 300 m tunnel from ~110 m
+  // on: none before the portal, and most of the tunnel's corridor frames.
+  std::size_t tunnel_frames = 0, tunnel_corridor = 0, before_portal = 0;
+  for (const auto& scan : tunnels.stats.scans) {
+    const bool ok = scan.registration == raillomer::pipeline::OlisScanReport::Registration::kOk;
+    if (scan.tunnel) {
+      ++tunnel_frames;
+      CHECK(scan.corridor);
+      if (scan.t < tunnel_t) ++before_portal;
+    }
+    if (scan.corridor && scan.t > tunnel_t) ++tunnel_corridor;
+    CHECK(scan.vertical_withheld == (ok && !scan.tunnel));
+  }
+  INFO("tunnel frames " << tunnel_frames << " of " << tunnel_corridor << " corridor frames in the tunnel; vertical "
+                        << tunnels.ate.vertical_m.rmse << " m, ATE " << tunnels.ate.translation_m.rmse << " m");
+  CHECK(tunnel_frames == tunnels.stats.tunnel_frames);
+  CHECK(before_portal == 0);
+  CHECK(on.stats.tunnel_frames == 0);  // judged only outside_tunnels
+  // 300 m of tunnel at 1.11 m a frame, ~110 m of it before the share passes 0.5: ~60 % of its
+  // corridor frames (measured 110 of 180). Half leaves room for a corridor test that flags a few
+  // frames fewer. Its vertical RMSE lies between the two above (measured 0.043 m: the tunnel's
+  // first 110 m follow the IMU/odometer), its ATE with them (0.32 m).
+  CHECK(tunnel_frames * 2 > tunnel_corridor);
+  CHECK(tunnels.ate.vertical_m.rmse < always.ate.vertical_m.rmse);
+  CHECK(tunnels.ate.translation_m.rmse < 1.0);
 }
 
