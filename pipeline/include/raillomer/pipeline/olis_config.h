@@ -158,7 +158,7 @@ struct OlisLidarConfig {
   // steps hardly move a direction this weakly constrained, so it would keep the start. So the
   // height, roll and pitch follow the IMU and the odometer (gravity, and the speed along the
   // body's x axis), and the LiDAR keeps what only it sees: the horizontal position and the heading.
-  // Shipped 0 outside corridors (below). Not together with tilt_information_fraction < 1.
+  // Shipped 0 outside tunnels (below). Not together with tilt_information_fraction < 1.
   double vertical_information_fraction = 1.0;
   // When the fraction applies: always, or only while the LiDAR recedes from what it sees (its
   // velocity along its own x axis, the view axis of a Livox-style sensor, below
@@ -169,8 +169,9 @@ struct OlisLidarConfig {
   // motion, the same twin climbs at 0.1 mrad; and applied always the fraction costs the tunnels
   // their scale (sim-ch-tunnel 0.127 -> 0.466 %), where walls and roof give the LiDAR an unbiased
   // height and tilt (RESULTS, "Experiments of the vertical-information revision").
-  // outside_corridors (shipped): in every frame whose registration does not find a corridor
-  // (lidar::isCorridor of its information at along_track_corridor_ratio, which must be > 0). Why:
+  // outside_corridors (shipped before outside_tunnels): in every frame whose registration does
+  // not find a corridor (lidar::isCorridor of its information at along_track_corridor_ratio,
+  // which must be > 0). Why:
   // with the thin edges (features.thin_max_width_m) far more open-country frames pass the gate,
   // and the estimate climbed (sim-ch-long vertical RMSE 4.3 m); withheld there, it does not, while
   // a corridor keeps the walls' height and tilt that always would take from it (sim-ch-tunnel
