@@ -6,7 +6,7 @@
 # olis_no_rail.yaml (use_rail_plane: false), olis_no_odom.yaml (use_odometer: false).
 name: olis_no_odom
 use_odometer: false              # ablation: OLIS without the odometer (IMU-only preintegration, no c)
-use_rail_plane: true             # rail-track plane factor between consecutive frames (eq. 13-15)
+use_rail_plane: true             # rail-track plane factor (eq. 13-15) to a frame up to rail.plane_baseline_states back
 progress_interval_s: 30          # a progress line every 30 s of data (0: none)
 
 window:
