@@ -643,9 +643,9 @@ TEST_CASE("a rail-plane baseline of 7 states sees the climb against the track th
   // velocity along its own up axis, which is ~0 in truth (bounce and irregularity only). The
   // IMU sees no constant one, the LiDAR's height is withheld outside corridors, and the
   // odometer's vertical constraint is loosened here (0.2 m/s/sqrt(Hz), 30 times the shipped) so
-  // that the rail plane is what holds it. Over one frame a climb of 25 mm/s (sim-hq-long's, RESULTS) changes the
-  // LiDAR's height over the rails by 2.5 mm against the pair's 2.8 cm offset sigma; over 7 frames
-  // by seven times that.
+  // that the rail plane is what holds it. Over one frame a climb of 25 mm/s (sim-hq-long's,
+  // RESULTS) changes the LiDAR's height over the rails by 2.5 mm against the pair's 2.8 cm offset
+  // sigma; over 7 frames by seven times that.
   const Recording rec = record("sim-test-straight", 1e9);
   REQUIRE(rec.truth_v_w.size() == rec.truth.size());
   OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
@@ -740,8 +740,8 @@ TEST_CASE("in a tunnel the along-track withholding gives the window the LiDAR's 
   CHECK(off.ate.translation_m.rmse < 3.5);
 }
 
-TEST_CASE("outside corridors height and tilt follow the IMU and odometer; a corridor (outside tunnels: a tunnel's) keeps the LiDAR's, and its "
-          "keyframes closer together",
+TEST_CASE("outside corridors height and tilt follow the IMU and odometer; a corridor (outside tunnels: a "
+          "tunnel's) keeps the LiDAR's, and its keyframes closer together",
           "[pipeline][olis]") {
   // sim-test-tunnel at 40 km/h (1.11 m a frame) from chainage 180 m: 10.8 s of open line, then
   // 19 s in the tunnel (300-600 m).
@@ -852,8 +852,9 @@ TEST_CASE("outside corridors height and tilt follow the IMU and odometer; a corr
     if (scan.corridor && scan.t > tunnel_t) ++tunnel_corridor;
     CHECK(scan.vertical_withheld == (ok && !scan.tunnel));
   }
-  INFO("tunnel frames " << tunnel_frames << " of " << tunnel_corridor << " corridor frames in the tunnel; vertical "
-                        << tunnels.ate.vertical_m.rmse << " m, ATE " << tunnels.ate.translation_m.rmse << " m");
+  INFO("tunnel frames " << tunnel_frames << " of " << tunnel_corridor << " corridor frames in the tunnel; "
+                        << "vertical " << tunnels.ate.vertical_m.rmse << " m, ATE "
+                        << tunnels.ate.translation_m.rmse << " m");
   CHECK(tunnel_frames == tunnels.stats.tunnel_frames);
   CHECK(before_portal == 0);
   CHECK(on.stats.tunnel_frames == 0);  // judged only outside_tunnels
