@@ -792,8 +792,9 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
   bool vertical_withheld = config.lidar.verticalFractionApplies(
       (T_pred.rotation() * T_b_l.rotation()).transpose() * v_pred);
   double vert_g = vertical_withheld ? config.lidar.vertical_information_fraction : 1.0;
-  // The tunnel detector sees every frame: the predicted travel over it, and whether an accepted
-  // registration found a corridor (below; a frame without one is no corridor).
+  // The predicted travel over this frame, for the tunnel and straight-track detectors. The tunnel
+  // detector sees every frame: that travel, and whether an accepted registration found a corridor
+  // (below; a frame without one is no corridor).
   const double frame_ds = (T_pred.translation() - ei.T_w_b.translation()).norm();
   bool tunnel_updated = false;
   std::vector<FactorPtr> lidar_factors;
@@ -1058,9 +1059,8 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
     // IMU alone, never from the LiDAR registration this constraint corrects.
     const double psi_pred = factors::headingOf(T_pred.rotation(), forward_b);
     const double dpsi = factors::angleDifference(psi_pred, factors::headingOf(R_i, forward_b));
-    const double ds = (T_pred.translation() - ei.T_w_b.translation()).norm();
     const bool was_on = straight_detector->onStraight();
-    const auto ref = straight_detector->update(ds, dpsi, v_pred.norm(), psi_pred, (R_i * ei.gyro_bias).z());
+    const auto ref = straight_detector->update(frame_ds, dpsi, v_pred.norm(), psi_pred, (R_i * ei.gyro_bias).z());
     if (ref && (config.straight_track.in_corridors || !info[k].corridor)) {
       window->addFactor(std::make_shared<factors::HeadingFactor>(
           X(k), forward_b, *ref, NoiseModel::isotropic(1, config.straight_track.sigma_rad),
