@@ -175,6 +175,8 @@ int runEvaluate(int argc, char** argv) {
         row(name, rpe.rotation_deg_per_100m);
         std::snprintf(name, sizeof(name), "RPE %gm tilt [deg/100m]", rpe_delta);
         row(name, rpe.tilt_deg_per_100m);
+        std::snprintf(name, sizeof(name), "RPE %gm vertical [%%]", rpe_delta);
+        row(name, rpe.vertical_percent);
         std::printf("  (RPE over %zu segments)\n", rpe.segments);
       }
     }

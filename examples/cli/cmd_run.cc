@@ -379,6 +379,8 @@ int runRun(int argc, char** argv) {
           row(name, rpe.rotation_deg_per_100m);
           std::snprintf(name, sizeof name, "RPE %g m tilt [deg/100m]", kRpeDeltaM);
           row(name, rpe.tilt_deg_per_100m);
+          std::snprintf(name, sizeof name, "RPE %g m vertical [%%]", kRpeDeltaM);
+          row(name, rpe.vertical_percent);
         }
         std::snprintf(buf, sizeof buf, "  ATE RMSE / distance: %.4f %%\n",
                       dist > 0.0 ? 100.0 * ate.translation_m.rmse / dist : 0.0);

@@ -220,6 +220,7 @@ TEST_CASE("RPE reports a 1 % scale error as 1 %, a constant heading drift in deg
   CHECK(rpe.translation_percent.mean == Approx(1.0).epsilon(1e-9));
   CHECK(rpe.translation_percent.max == Approx(1.0).epsilon(1e-9));
   CHECK(rpe.rotation_deg_per_100m.max == 0.0);
+  CHECK(rpe.vertical_percent.max < 1e-12);  // the line is level in both
 
   // Heading drifting 0.5 deg per metre of track: 50 deg over each 100 m segment = 50 deg/100m.
   auto drift = gt;
@@ -255,7 +256,62 @@ TEST_CASE("RPE reports a 1 % scale error as 1 %, a constant heading drift in deg
   const auto rpe_pitched = eval::computeRpe(eval::computeAte(pitched_drift, pitched, eval::AlignMode::kNone), 100.0);
   CHECK(rpe_pitched.rotation_deg_per_100m.mean == Approx(50.0).epsilon(1e-9));
   CHECK(rpe_pitched.tilt_deg_per_100m.max < 1e-9);
+  CHECK(rpe_pitched.vertical_percent.max < 1e-12);
   CHECK_THROWS_AS(eval::computeRpe(ate, 1000.0), eval::EvaluationError);  // longer than the track
+}
+
+TEST_CASE("RPE's vertical reports a climb error in percent and cancels a steady pitch error", "[eval]") {
+  // Level 500 m line at 1 m spacing, level attitude.
+  std::vector<io::StampedPose> gt;
+  for (int i = 0; i <= 500; ++i) {
+    io::StampedPose p;
+    p.t = 0.1 * i;
+    p.p = Eigen::Vector3d(i, 0, 0);
+    gt.push_back(p);
+  }
+  // The estimate climbs 3 mm per metre with a level attitude (a vertical velocity error):
+  // 0.3 m over each 100 m segment, 0.3 %. Its translation error is the same 0.3 %.
+  auto climb = gt;
+  for (std::size_t i = 0; i < climb.size(); ++i) climb[i].p.z() = 0.003 * static_cast<double>(i);
+  const auto rpe_climb = eval::computeRpe(eval::computeAte(climb, gt, eval::AlignMode::kNone), 100.0);
+  CHECK(rpe_climb.vertical_percent.mean == Approx(0.3).epsilon(1e-9));
+  CHECK(rpe_climb.vertical_percent.max == Approx(0.3).epsilon(1e-9));
+  CHECK(rpe_climb.translation_percent.max == Approx(0.3).epsilon(1e-9));
+  CHECK(rpe_climb.tilt_deg_per_100m.max == 0.0);
+
+  // The same climb from a steady 0.2 deg pitch error (the trajectory and every attitude turned
+  // about W's y at the start, what a pitch/accelerometer-bias pair does): the ATE's vertical
+  // grows with distance, 500 m * sin(0.2 deg) = 1.745 m at the end, but each segment's relative
+  // pose is the truth's, so RPE's vertical is 0.
+  const Eigen::Quaterniond dq(Eigen::AngleAxisd(-0.2 * M_PI / 180.0, Eigen::Vector3d::UnitY()));
+  auto pitched = gt;
+  for (auto& p : pitched) {
+    p.p = dq * p.p;
+    p.q = dq * p.q;
+  }
+  const auto ate_pitched = eval::computeAte(pitched, gt, eval::AlignMode::kNone);
+  CHECK(ate_pitched.vertical_m.max == Approx(500.0 * std::sin(0.2 * M_PI / 180.0)).epsilon(1e-9));
+  const auto rpe_pitched = eval::computeRpe(ate_pitched, 100.0);
+  CHECK(rpe_pitched.vertical_percent.max < 1e-9);
+  CHECK(rpe_pitched.translation_percent.max < 1e-9);
+
+  // A climb along a vehicle pitched 30 deg up on a 30 deg ramp is measured in W's up, not the
+  // body's z: the estimate's track is 2 % longer along the ramp, 1 % of the segment vertically
+  // (2 % * sin 30 deg), and the rest is along. The segment is 99.5 m so that the rounding of the
+  // ramp's 1 m steps cannot move a segment's end to the next pose: each spans 100 steps, 100 m.
+  const Eigen::Quaterniond up30(Eigen::AngleAxisd(-30.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()));
+  auto ramp = gt, ramp_long = gt;
+  for (std::size_t i = 0; i < gt.size(); ++i) {
+    ramp[i].p = up30 * gt[i].p;
+    ramp[i].q = up30;
+    ramp_long[i].p = 1.02 * ramp[i].p;
+    ramp_long[i].q = up30;
+  }
+  const auto rpe_ramp = eval::computeRpe(eval::computeAte(ramp_long, ramp, eval::AlignMode::kNone), 99.5);
+  CHECK(rpe_ramp.segments == 401);
+  CHECK(rpe_ramp.translation_percent.max == Approx(2.0 * 100.0 / 99.5).epsilon(1e-9));
+  CHECK(rpe_ramp.vertical_percent.mean == Approx(1.0 * 100.0 / 99.5).epsilon(1e-9));
+  CHECK(rpe_ramp.vertical_percent.max == Approx(1.0 * 100.0 / 99.5).epsilon(1e-9));
 }
 
 TEST_CASE("error plots are written as PNG files by gnuplot", "[eval]") {

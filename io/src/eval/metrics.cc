@@ -88,7 +88,7 @@ RpeResult computeRpe(const AteResult& ate, double delta_m) {
   const auto& gt = ate.matched_groundtruth;
   const auto& est = ate.aligned_estimate;
   const auto& dist = ate.distance_m;
-  std::vector<double> t_err, r_err, tilt_err;
+  std::vector<double> t_err, r_err, tilt_err, vert_err;
   std::size_t j = 0;
   for (std::size_t i = 0; i < gt.size(); ++i) {
     j = std::max(j, i);
@@ -103,6 +103,8 @@ RpeResult computeRpe(const AteResult& ate, double delta_m) {
     const Eigen::Vector3d up = gt[j].q.conjugate() * Eigen::Vector3d::UnitZ();
     const Eigen::Vector3d up_e = E.linear() * up;
     tilt_err.push_back(std::atan2(up.cross(up_e).norm(), up.dot(up_e)) * kRadToDeg / delta_m * 100.0);
+    // R_gt_j t(E) is the segment's displacement error in W; its up component is up . t(E).
+    vert_err.push_back(std::fabs(up.dot(E.translation())) / delta_m * 100.0);
   }
   if (t_err.empty())
     throw EvaluationError("RPE over " + io::formatDouble(delta_m) + " m: the matched ground truth is only " +
@@ -111,6 +113,7 @@ RpeResult computeRpe(const AteResult& ate, double delta_m) {
   r.translation_percent = computeStats(t_err);
   r.rotation_deg_per_100m = computeStats(r_err);
   r.tilt_deg_per_100m = computeStats(tilt_err);
+  r.vertical_percent = computeStats(vert_err);
   return r;
 }
 

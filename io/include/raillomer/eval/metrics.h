@@ -47,6 +47,12 @@ struct RpeResult {
   // leaves it 0; a relative constraint on the attitude (the rail plane between frames) shows here
   // whether or not it can hold the absolute tilt.
   ErrorStats tilt_deg_per_100m;
+  // The up component of t(E), seen in W (R_gt_j t(E) = R_gt_i (d_est - d_gt), the segment's
+  // displacement error in W with the estimate's attitude at i replaced by the truth's), over
+  // delta_m, in percent. A steady attitude error (the pitch/accelerometer-bias pair) cancels
+  // here, unlike in the ATE's vertical; what is left is the climb that the frame-to-frame
+  // constraints (the odometer's vertical constraint, the rail plane) act on.
+  ErrorStats vertical_percent;
 };
 
 // RPE on the matched, aligned poses of an ATE result (alignment does not change relative
