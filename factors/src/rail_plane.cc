@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "raillomer/factors/heading.h"
 #include "raillomer/graph/so3.h"
 
 namespace raillomer::factors {
@@ -129,6 +130,35 @@ bool RailPlaneFactor::evaluate(const double* const* parameters, double* residual
     J.bottomRightCorner<1, 3>() = -(q.transpose() * R_k * R_bl) * hat_nk;
   }
   return true;
+}
+
+LidarPlane carryPlaneAlongCurve(const Eigen::Vector3d& n_k_l, double d_k_l, const Eigen::Vector3d& x_t_l,
+                                const Eigen::Isometry3d& T_w_bk, const Eigen::Isometry3d& T_w_bk1,
+                                const Eigen::Isometry3d& T_b_l, const Eigen::Vector3d& forward_b) {
+  const double norm = n_k_l.norm();
+  if (!(norm > 0.0) || !std::isfinite(norm) || !std::isfinite(d_k_l))
+    throw std::invalid_argument("carryPlaneAlongCurve: the plane normal must be finite and non-zero");
+  const double sign = d_k_l < 0.0 ? -1.0 : 1.0;
+  LidarPlane out{sign * n_k_l / norm, sign * d_k_l / norm};
+  const Eigen::Isometry3d T_w_lk = T_w_bk * T_b_l;
+  const Eigen::Vector3d n_w = T_w_lk.rotation() * out.n_l;
+  const Eigen::Vector3d o_k = T_w_lk.translation();
+  const Eigen::Vector3d o_k1 = (T_w_bk1 * T_b_l).translation();
+  const Eigen::Vector3d c(o_k1.x() - o_k.x(), o_k1.y() - o_k.y(), 0.0);
+  const double l = c.norm();
+  // Standing, or a plane too steep to be a track's (the detector rejects those long before).
+  if (l < 1e-6 || std::fabs(n_w.z()) < 0.5) return out;
+  const double dpsi = angleDifference(headingOf(T_w_bk1.rotation(), forward_b), headingOf(T_w_bk.rotation(), forward_b));
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d t = Eigen::AngleAxisd(-0.5 * dpsi, z) * (c / l);
+  const double half = 0.5 * dpsi;
+  const double s = std::fabs(half) < 1e-8 ? l : l * half / std::sin(half);
+  const Eigen::Vector3d x_t = T_w_lk * x_t_l;
+  const double h = -(s * n_w.dot(t) + dpsi * n_w.dot(z.cross(x_t - o_k))) / n_w.z();
+  const Eigen::Vector3d n_new = Eigen::AngleAxisd(dpsi, z) * n_w;
+  out.n_l = T_w_lk.rotation().transpose() * n_new;
+  out.d_l = out.d_l - n_new.dot(c) - n_new.z() * h;
+  return out;
 }
 
 }  // namespace raillomer::factors

@@ -132,6 +132,132 @@ TEST_CASE("rail_plane residual is zero for exact track planes and measures the n
   }
 }
 
+namespace {
+
+// A helicoid track: centreline radius R about W's z through the origin (R > 0 turns left, R < 0
+// right), grade g (climb per metre of centreline arc), cant phi (the outer rail higher). The
+// surface X(theta, u) = (R + u)(cos, sin, 0)(theta) + (0, 0, g R theta + u tan(phi) sgn(R))
+// is invariant under the screw theta -> theta + a, z -> z + g R a.
+struct Helicoid {
+  double R, g, phi;
+  Eigen::Vector3d point(double theta, double u) const {
+    const double sgn = R > 0 ? 1.0 : -1.0;
+    return Eigen::Vector3d((R + u) * std::cos(theta), (R + u) * std::sin(theta),
+                           g * R * theta + u * std::tan(phi) * sgn);
+  }
+  Eigen::Vector3d normal(double theta, double u) const {  // unit, up
+    const double sgn = R > 0 ? 1.0 : -1.0;
+    const Eigen::Vector3d d_theta((R + u) * -std::sin(theta), (R + u) * std::cos(theta), g * R);
+    const Eigen::Vector3d d_u(std::cos(theta), std::sin(theta), std::tan(phi) * sgn);
+    Eigen::Vector3d n = d_u.cross(d_theta).normalized();
+    return n.z() > 0 ? n : Eigen::Vector3d(-n);
+  }
+  // The body at centreline arc s: on the track frame (x along the centreline's tangent, z the
+  // surface normal) 1 m above it, turned by a fixed set against it (the suspension's).
+  Eigen::Isometry3d body(double s, const Eigen::Matrix3d& R_track_b) const {
+    const double theta = s / R;
+    const Eigen::Vector3d z = normal(theta, 0.0);
+    const double sgn = R > 0 ? 1.0 : -1.0;
+    const Eigen::Vector3d tangent = sgn * Eigen::Vector3d(-std::sin(theta), std::cos(theta), g * sgn);
+    const Eigen::Vector3d x = (tangent - tangent.dot(z) * z).normalized();
+    Eigen::Matrix3d R_w_track;
+    R_w_track << x, z.cross(x), z;
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = R_w_track * R_track_b;
+    T.translation() = point(theta, 0.0) + 1.0 * z;
+    return T;
+  }
+};
+
+// The tangent plane of the track at the point 8 m of arc ahead of the body and 0.1 m across,
+// seen in L: the detection, and the rails' centroid it was fitted around.
+Plane detection(const Helicoid& h, double s, const Eigen::Isometry3d& T_w_b, const Eigen::Isometry3d& T_b_l,
+                Eigen::Vector3d* centroid_l) {
+  const double theta = (s + 8.0) / h.R;
+  const Eigen::Vector3d x_t = h.point(theta, 0.1), n_w = h.normal(theta, 0.1);
+  const Eigen::Isometry3d T_w_l = T_w_b * T_b_l;
+  *centroid_l = T_w_l.inverse() * x_t;
+  return Plane{T_w_l.linear().transpose() * n_w, n_w.dot(T_w_l.translation() - x_t)};
+}
+
+}  // namespace
+
+TEST_CASE("rail_plane carried along a canted curve: exact on a helicoid, held as one plane it is not",
+          "[factors]") {
+  const Eigen::Isometry3d T_b_l = rigExtrinsic();
+  const Eigen::Vector3d forward_b = Eigen::Vector3d::UnitX();
+  const Eigen::Matrix3d set = raillomer::so3::exp<double>(Eigen::Vector3d(0.005, -0.003, 0.002));
+  struct Case {
+    Helicoid h;
+    double baseline_m;
+  };
+  // 450 m left and right curves with 120 mm cant on 1.5 m (80 mrad), a 10 per mille grade up
+  // and down, the 7-frame pair at 21 m/s (15 m) and one frame (2.1 m).
+  const double cant = std::atan2(0.12, 1.5);
+  const std::vector<Case> cases = {{{450.0, 0.0, cant}, 15.0},  {{-450.0, 0.01, cant}, 15.0},
+                                   {{450.0, -0.01, cant}, 15.0}, {{450.0, 0.01, cant}, 2.1},
+                                   {{1200.0, 0.0, 0.05}, 15.0}};
+  for (const Case& c : cases) {
+    CAPTURE(c.h.R, c.h.g, c.baseline_m);
+    const double s0 = 37.0, s1 = s0 + c.baseline_m;
+    const Eigen::Isometry3d T0 = c.h.body(s0, set), T1 = c.h.body(s1, set);
+    Eigen::Vector3d x_t0, x_t1;
+    const Plane m0 = detection(c.h, s0, T0, T_b_l, &x_t0), m1 = detection(c.h, s1, T1, T_b_l, &x_t1);
+    const auto x0 = raillomer::poseToAmbient(T0), x1 = raillomer::poseToAmbient(T1);
+    const double* params[] = {x0.data(), x1.data()};
+    Eigen::Vector3d r_held, r_carried;
+    const RailPlaneFactor held(X(0), X(1), m0.n, m0.d, m1.n, m1.d, T_b_l, NoiseModel::isotropic(3, 1.0));
+    REQUIRE(held.evaluate(params, r_held.data(), nullptr));
+    const auto carried_plane = raillomer::factors::carryPlaneAlongCurve(m0.n, m0.d, x_t0, T0, T1, T_b_l, forward_b);
+    const RailPlaneFactor carried(X(0), X(1), carried_plane.n_l, carried_plane.d_l, m1.n, m1.d, T_b_l,
+                                  NoiseModel::isotropic(3, 1.0));
+    REQUIRE(carried.evaluate(params, r_carried.data(), nullptr));
+    // The screw model is exact here: rounding of ~500 m coordinates, ~1e-13 m.
+    CHECK(r_carried.norm() < 1e-9);
+    // Held as one plane: off by the angle dpsi * sin(cant), 2.7 mrad over 15 m of the 450 m curve
+    // (2 %: the grade's and the set's share). The offset is off by sin(cant) times how far the
+    // LiDAR at k+1 is across the tangent of the track where scan k's plane was fitted: (L^2 / 2R)
+    // less the centroid's lever dpsi * 8 m, which undo each other in part (2.6-5.3 mm here).
+    const double dpsi = c.baseline_m / std::fabs(c.h.R);
+    CHECK(r_held.head<2>().norm() == Approx(dpsi * std::sin(c.h.phi)).epsilon(0.02));
+    if (c.baseline_m > 10.0 && std::fabs(c.h.R) < 500.0) CHECK(std::fabs(r_held[2]) > 0.002);
+  }
+}
+
+TEST_CASE("rail_plane carried along a straight is scan k's own plane, for any grade, cant and travel",
+          "[factors]") {
+  std::mt19937_64 rng(41);
+  const Eigen::Isometry3d T_b_l = rigExtrinsic();
+  for (int trial = 0; trial < 20; ++trial) {
+    // Same heading (a straight), any roll and pitch of each pose, any travel.
+    const double yaw = 3.0 * randomVec(rng, 1.0).x();
+    auto pose = [&](const Eigen::Vector3d& p) {
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                    Eigen::AngleAxisd(0.05 * randomVec(rng, 1.0).x(), Eigen::Vector3d::UnitY()) *
+                    Eigen::AngleAxisd(0.08 * randomVec(rng, 1.0).x(), Eigen::Vector3d::UnitX()))
+                       .toRotationMatrix();
+      T.translation() = p;
+      return T;
+    };
+    const Eigen::Isometry3d T0 = pose(randomVec(rng, 50.0));
+    const Eigen::Isometry3d T1 = pose(T0.translation() + randomVec(rng, 20.0));
+    const Eigen::Vector3d n = Eigen::Vector3d(0.02, -0.04, 1.0).normalized();
+    const double d = 1.8;
+    // The detection's sign is canonicalized first, as the factor does.
+    const double sign = trial % 2 == 0 ? 1.0 : -1.0;
+    const auto out = raillomer::factors::carryPlaneAlongCurve(sign * n, sign * d, randomVec(rng, 10.0), T0, T1,
+                                                              T_b_l, Eigen::Vector3d::UnitX());
+    // Rounding of ~70 m coordinates.
+    CHECK((out.n_l - n).norm() < 1e-12);
+    CHECK(out.d_l == Approx(d).margin(1e-10));
+  }
+  CHECK_THROWS_AS(raillomer::factors::carryPlaneAlongCurve(Eigen::Vector3d::Zero(), 1.0, Eigen::Vector3d::Zero(),
+                                                           Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity(),
+                                                           T_b_l, Eigen::Vector3d::UnitX()),
+                  std::invalid_argument);
+}
+
 TEST_CASE("rail_plane analytic Jacobians match central differences at random points", "[factors]") {
   std::mt19937_64 rng(33);
   const Eigen::Isometry3d T_b_l = rigExtrinsic();

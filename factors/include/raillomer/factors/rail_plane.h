@@ -100,4 +100,32 @@ class RailPlaneFactor final : public Factor {
   Eigen::Vector3d t_b_l_;
 };
 
+// The plane of scan k carried along a curve to scan k+1 (OLIS rail.plane_along_curve).
+// Eq. (15) holds the track to one plane over the pair. A canted curve is not one plane: its
+// surface is invariant under a screw about W's vertical (the heading change, with the grade's
+// climb). Held as one plane, scan k's plane seen from k+1 is off by dpsi * cant in angle and by
+// about (L^2 / 2 R) sin(cant) in offset: 2.8 mrad and 21 mm over 15 m of a 450 m curve with
+// 120 mm cant, against a pair's 5.7 mrad and 28 mm sigmas; 0.4 mm over the paper's one frame.
+// This returns scan k's plane, in L_k, moved by that screw, so that RailPlaneFactor's transport
+// of it as a fixed plane predicts the screw's plane at k+1:
+//   n_w = R_k R_bl n_k,  n' = Rz(dpsi) n_w,  dpsi = heading change of forward_b from k to k+1,
+//   o_* = p_* + R_* t_bl (the LiDAR),  c = horizontal part of o_{k+1} - o_k,  l = |c|,
+//   t = Rz(-dpsi/2) c / l (the LiDAR's direction of travel at k: a chord bisects the tangents),
+//   s = l (dpsi/2) / sin(dpsi/2) (the arc),
+//   h = -(s n_w.t + dpsi n_w.(z x (x_t - o_k))) / n_w.z  (the track's climb: the screw's motion
+//       at x_t, the rails' centroid in W, lies in the plane; the second term is x_t's lever),
+//   n_k' = R_bl^T R_k^T n',  d_k' = d_k - n'.c - n'_z h.
+// Exact on a helicoid track (constant radius, cant and grade) whatever the poses' roll and
+// pitch against it, and scan k's own plane when dpsi = 0 (a straight of any grade and cant).
+// Evaluated once, at the poses' estimates when the factor is made: it depends on the heading
+// change and the horizontal travel, never on the climb the factor measures. n_k need not be
+// unit; (n_k, d_k) is canonicalized to d_k >= 0 first, as the factor does.
+struct LidarPlane {
+  Eigen::Vector3d n_l;
+  double d_l = 0.0;
+};
+LidarPlane carryPlaneAlongCurve(const Eigen::Vector3d& n_k_l, double d_k_l, const Eigen::Vector3d& x_t_l,
+                                const Eigen::Isometry3d& T_w_bk, const Eigen::Isometry3d& T_w_bk1,
+                                const Eigen::Isometry3d& T_b_l, const Eigen::Vector3d& forward_b);
+
 }  // namespace raillomer::factors
