@@ -207,6 +207,8 @@ rail:
   level_on_straights: false      # cross-level factor on recognised straights (olis_config.h)
   level_delay_states: 0          # given to the state this many back (< window.states)
   plane_baseline_states: 7       # eq. 15 pairs a frame with the one 7 back (1: consecutive, the paper's; RESULTS)
+  plane_along_curve: true        # the partner's plane carried along the curve: held as one plane it is off by
+                                 # dpsi * sin(cant), 2.7 mrad over 15 m of 450 m (factors/rail_plane.h; RESULTS)
   track_mountings:               # nominal T_track_l per rig (the simulator gives it directly)
     sim-hq-longitudinal: {translation_m: [3.4, 0.0, 1.7], rpy_deg: [0.0, 0.0, 0.0]}
     sim-hq-longitudinal-dense: {translation_m: [3.4, 0.0, 1.7], rpy_deg: [0.0, 0.0, 0.0]}

@@ -221,6 +221,7 @@ struct Olis::Impl {
     bool has_rail;
     Eigen::Vector3d n_l;
     double d_l, sigma_angle_rad, sigma_offset_m;
+    Eigen::Vector3d centroid_l;  // the two rails' inlier centroids' midpoint, where the plane was fitted
   };
   std::deque<RecentRail> recent_rails;
   void rememberRail(std::uint64_t id, const LidarResult& lr);
@@ -1046,8 +1047,14 @@ void Olis::Impl::processFrame(const io::LidarFrame& f) {
                                                             lr.rail.sigma_angle_rad * lr.rail.sigma_angle_rad);
       const double so = config.rail.sigma_scale * std::sqrt(pr.sigma_offset_m * pr.sigma_offset_m +
                                                             lr.rail.sigma_offset_m * lr.rail.sigma_offset_m);
+      // Carried along the curve at the estimates: the partner's, and this frame's initial pose.
+      const factors::LidarPlane from =
+          config.rail.plane_along_curve
+              ? factors::carryPlaneAlongCurve(pr.n_l, pr.d_l, pr.centroid_l, window->values().pose(X(pr.id)),
+                                              T_init, T_b_l, forward_b)
+              : factors::LidarPlane{pr.n_l, pr.d_l};
       window->addFactor(std::make_shared<factors::RailPlaneFactor>(
-          X(partner->id), X(k), pr.n_l, pr.d_l, lr.rail.n_l, lr.rail.d_l, T_b_l,
+          X(partner->id), X(k), from.n_l, from.d_l, lr.rail.n_l, lr.rail.d_l, T_b_l,
           NoiseModel::diagonal(Eigen::Vector3d(sa, sa, so)), RobustKernel::huber(config.rail.huber_scale)));
       ++stats.rail_factors;
     }
@@ -1150,7 +1157,8 @@ void Olis::Impl::marginalizeIfFull(OlisFrameTiming* timing) {
 }
 
 void Olis::Impl::rememberRail(std::uint64_t id, const LidarResult& lr) {
-  recent_rails.push_back({id, lr.has_rail, lr.rail.n_l, lr.rail.d_l, lr.rail.sigma_angle_rad, lr.rail.sigma_offset_m});
+  recent_rails.push_back({id, lr.has_rail, lr.rail.n_l, lr.rail.d_l, lr.rail.sigma_angle_rad, lr.rail.sigma_offset_m,
+                          0.5 * (lr.rail.left.point_l + lr.rail.right.point_l)});
   while (recent_rails.size() > static_cast<size_t>(config.rail.plane_baseline_states)) recent_rails.pop_front();
 }
 

@@ -391,6 +391,7 @@ OlisConfig loadOlisConfig(const std::string& path) {
         s.integer("level_delay_states", "an integer from 0 to window.states - 1", 0, c.window_states - 1);
     c.rail.plane_baseline_states =
         s.integer("plane_baseline_states", "an integer from 1 to window.states - 1", 1, c.window_states - 1);
+    c.rail.plane_along_curve = s.boolean("plane_along_curve");
     YamlSection m = s.section("track_mountings");
     for (const std::string& rig : m.keys()) c.rail.track_mountings[rig] = m.transform(rig);
     m.finish();

@@ -125,6 +125,7 @@ TEST_CASE("shipped OLIS configurations load and the ablations differ only in the
     CHECK_FALSE(c->rail.level_on_straights);
     CHECK(c->rail.level_delay_states == 0);
     CHECK(c->rail.plane_baseline_states == 7);
+    CHECK(c->rail.plane_along_curve);
   }
   CHECK(full.rail.track_mountings.count("sim-hq-longitudinal") == 1);
   CHECK(full.rail.track_mountings.count("sim-ch-lateral") == 1);
@@ -308,6 +309,10 @@ TEST_CASE("OLIS config errors name the file, the line and the key", "[pipeline][
                 "rail.plane_baseline_states");
     errorOfEdit(base, "  plane_baseline_states: 7 ", "  plane_baseline_states: 0 ", "olis_plane_baseline_zero",
                 "rail.plane_baseline_states");
+  }
+  SECTION("rail plane along curves") {
+    errorOfEdit(base, "  plane_along_curve: true ", "  plane_along_curve: yes please ", "olis_plane_along_curve",
+                "rail.plane_along_curve");
   }
   SECTION("cross level on straights") {
     // The delay must leave the state in the window (window.states 8: at most 7).

@@ -117,7 +117,8 @@ RunResult run(const OlisConfig& config, const Recording& rec = recording()) {
 // values: thin edges off, keyframes 1 m apart everywhere, the LiDAR's height and tilt withheld only
 // while it recedes, no along-track withholding, the straight-track constraint off; the rail
 // plane over consecutive frames, as before the rail-plane baseline revision; and the odometer's
-// vertical constraint at 0.02 m/s/sqrt(Hz), as before the tunnel revision. The options
+// vertical constraint at 0.02 m/s/sqrt(Hz), as before the tunnel revision; the partner's rail
+// plane held as one plane, as before the curve revision. The options
 // tested in that context were measured and documented in it (benchmarks/RESULTS.md); with the
 // height and tilt withheld in every frame, for one, a frame's factors become one pose prior.
 OlisConfig earlierContext() {
@@ -130,6 +131,7 @@ OlisConfig earlierContext() {
   c.straight_track.enabled = false;
   c.rail.plane_baseline_states = 1;
   c.odom_vertical_noise_density = 0.02;
+  c.rail.plane_along_curve = false;
   return c;
 }
 
@@ -696,6 +698,33 @@ TEST_CASE("a rail-plane baseline of 7 states sees the climb against the track th
   CHECK(c7 < 0.85 * c0);
   CHECK(seven.ate.vertical_m.rmse < 0.65 * one.ate.vertical_m.rmse);
   CHECK(seven.ate.vertical_m.rmse < 0.75 * none.ate.vertical_m.rmse);
+}
+
+TEST_CASE("in a canted curve the partner's rail plane carried along the curve no longer pulls the climb",
+          "[pipeline][olis][rail]") {
+  // sim-test-curve, the whole run: a 400 m curve with 120 mm cant between 80 m transitions, on a
+  // grade change. With the 7-state baseline a pair spans ~10 m here (14 m/s): held as one plane,
+  // the partner's plane is off by dpsi * sin(cant) ~ 2 mrad in angle (factors/rail_plane.h),
+  // a steady pull on the pair's relative pitch that the climb follows.
+  const Recording rec = record("sim-test-curve", 1e9);
+  OlisConfig config = raillomer::pipeline::loadOlisConfig(kConfigDir + "/olis.yaml");
+  REQUIRE(config.rail.plane_along_curve);  // shipped on
+  const RunResult carried = run(config, rec);
+  config.rail.plane_along_curve = false;
+  const RunResult held = run(config, rec);
+  // The vertical part of RPE over 10 m (eval/metrics.h): the climb the frame-to-frame
+  // constraints act on, a steady attitude error cancelled.
+  const double v_carried = raillomer::eval::computeRpe(carried.ate, 10.0).vertical_percent.rmse;
+  const double v_held = raillomer::eval::computeRpe(held.ate, 10.0).vertical_percent.rmse;
+  INFO("RPE 10 m vertical " << v_carried << " / " << v_held << " % (carried / held); tilt RMSE "
+                            << carried.tilt_rmse_deg << " / " << held.tilt_rmse_deg << " deg; rail factors "
+                            << carried.stats.rail_factors << " / " << held.stats.rail_factors);
+  // The same factors, only their partner's plane moved.
+  CHECK(carried.stats.rail_factors == held.stats.rail_factors);
+  CHECK(carried.stats.rail_factors > 200);
+  // Measured: 0.0205 / 0.0394 %, ratio 0.52. Deterministic (fixed seeds); the bound keeps a
+  // margin of about a third of the ratio against compiler-level changes.
+  CHECK(v_carried < 0.7 * v_held);
 }
 
 TEST_CASE("in a tunnel the along-track withholding gives the window the LiDAR's information less the along-track "

@@ -276,6 +276,10 @@ struct OlisRailConfig {
   // N times the signal. The track must stay one plane over the span (its twist in a cant
   // transition is the model error). Must be below window.states (the partner is still in it).
   int plane_baseline_states = 1;
+  // The partner's plane carried along the curve to the frame's (factors::carryPlaneAlongCurve):
+  // a canted curve is one plane over a frame pair only to dpsi * sin(cant), 2.7 mrad over 15 m
+  // of a 450 m curve with 120 mm cant. False: held as one plane, as eq. (15) does.
+  bool plane_along_curve = false;
 };
 
 struct OlisConfig {
