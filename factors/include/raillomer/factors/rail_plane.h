@@ -103,9 +103,11 @@ class RailPlaneFactor final : public Factor {
 // The plane of scan k carried along a curve to scan k+1 (OLIS rail.plane_along_curve).
 // Eq. (15) holds the track to one plane over the pair. A canted curve is not one plane: its
 // surface is invariant under a screw about W's vertical (the heading change, with the grade's
-// climb). Held as one plane, scan k's plane seen from k+1 is off by dpsi * cant in angle and by
-// about (L^2 / 2 R) sin(cant) in offset: 2.8 mrad and 21 mm over 15 m of a 450 m curve with
-// 120 mm cant, against a pair's 5.7 mrad and 28 mm sigmas; 0.4 mm over the paper's one frame.
+// climb). Held as one plane, scan k's plane seen from k+1 is off by dpsi * sin(cant) in angle,
+// along the track: 2.7 mrad over 15 m of a 450 m curve with 120 mm cant, against a pair's 5.7
+// mrad sigma (0.4 mrad over the paper's one frame). In offset it is off by sin(cant) times how
+// far the LiDAR at k+1 is across the track's tangent where scan k's plane was fitted: up to
+// (L^2 / 2 R) sin(cant), 21 mm there, less the lever of the rails' centroid ahead of the LiDAR.
 // This returns scan k's plane, in L_k, moved by that screw, so that RailPlaneFactor's transport
 // of it as a fixed plane predicts the screw's plane at k+1:
 //   n_w = R_k R_bl n_k,  n' = Rz(dpsi) n_w,  dpsi = heading change of forward_b from k to k+1,
