@@ -274,7 +274,8 @@ struct OlisRailConfig {
   // longer baseline sees the LiDAR's height over the rails change by what the estimated motion
   // climbs against the track over that span, not over one frame: the same detection noise over
   // N times the signal. The track must stay one plane over the span (its twist in a cant
-  // transition is the model error). Must be below window.states (the partner is still in it).
+  // transition is the model error; a canted curve's turn is carried, plane_along_curve below).
+  // Must be below window.states (the partner is still in it).
   int plane_baseline_states = 1;
   // The partner's plane carried along the curve to the frame's (factors::carryPlaneAlongCurve):
   // a canted curve is one plane over a frame pair only to dpsi * sin(cant), 2.7 mrad over 15 m
